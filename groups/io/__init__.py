@@ -1,0 +1,2 @@
+"""Sources: the synthetic panoramic world and loaders of the real datasets."""
+from . import datasets, world  # noqa: F401

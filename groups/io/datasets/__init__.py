@@ -1,0 +1,1 @@
+"""Loaders of the real recorded datasets (read in place from neurosim.data.data_root())."""

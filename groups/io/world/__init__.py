@@ -1,0 +1,1 @@
+"""The synthetic panoramic world: floor plans, ray-cast panoramas, a unicycle robot."""

@@ -1,0 +1,1 @@
+"""The visual front end shared by the reference models."""

@@ -1,0 +1,231 @@
+"""The ``neurosim`` command line.
+
+A user's mistake (bad YAML, unknown type, missing data, incompatible checkpoint)
+prints one message and exits 2; a failure while running exits 1; neither prints
+a Python traceback unless ``--debug`` is given."""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import time
+from importlib.metadata import entry_points
+from pathlib import Path
+
+from .errors import NeurosimError, SpecError
+from .yamlio import parse_scalar
+
+PROJECT_ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_NETWORK = "demo.yaml"
+
+
+def default_network() -> Path:
+    for base in (Path.cwd() / "networks", PROJECT_ROOT / "networks"):
+        if (base / DEFAULT_NETWORK).exists():
+            return base / DEFAULT_NETWORK
+    raise SpecError(f"no network given and the default networks/{DEFAULT_NETWORK} was not found "
+                    f"(looked in {Path.cwd() / 'networks'} and {PROJECT_ROOT / 'networks'})")
+
+
+def _overrides(items) -> dict:
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise SpecError(f"--set {item}: expected name=value (e.g. --set vigilance=0.9)")
+        k, v = item.split("=", 1)
+        out[k.strip()] = parse_scalar(v)
+    return out
+
+
+def _records(text) -> list[str]:
+    return [r.strip() for r in (text or "").split(",") if r.strip()]
+
+
+def _load(args):
+    from .spec import load_spec
+    path = Path(args.network) if getattr(args, "network", None) else default_network()
+    return load_spec(path, _overrides(getattr(args, "set", None)), record=_records(getattr(args, "record", None)))
+
+
+# ------------------------------------------------------------------ commands
+def cmd_run(args):
+    from . import session
+    spec = _load(args)
+    out = Path(args.out) if args.out else Path("runs") / f"{spec.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    res = session.run(spec, steps=args.steps, seed=args.seed, out_dir=out, threads=args.threads,
+                      load_state=Path(args.load_state) if args.load_state else None,
+                      save_state=Path(args.save_state) if args.save_state else None,
+                      check_finite=not args.no_check_finite,
+                      progress=not args.no_progress, handle_signals=True)
+    m = res.manifest
+    print(f"{spec.name}: {m['steps']} steps in {m['run_s']:.2f} s ({m['steps_per_s']} steps/s), "
+          f"{m['stopped']}; results in {out}")
+    if args.profile:
+        print(_profile_table(m["timings_us"], m["run_s"]))
+    if args.save_state and m["stopped"] != "error":
+        print(f"state saved to {args.save_state}")
+    return 0
+
+
+def _profile_table(timings: dict, run_s: float) -> str:
+    total = sum(t["total_s"] for t in timings.values()) or 1e-12
+    rows = sorted(timings.items(), key=lambda kv: -kv[1]["total_s"])
+    w = max([len(k) for k in timings] + [5])
+    lines = [f"{'group':<{w}}  {'calls':>8}  {'mean µs':>10}  {'total s':>9}  {'share':>6}"]
+    for k, t in rows:
+        lines.append(f"{k:<{w}}  {t['calls']:>8}  {t['mean_us']:>10.2f}  {t['total_s']:>9.4f}  "
+                     f"{100 * t['total_s'] / total:>5.1f}%")
+    lines.append(f"{'(groups)':<{w}}  {'':>8}  {'':>10}  {total:>9.4f}  of {run_s:.4f} s run")
+    return "\n".join(lines)
+
+
+def cmd_check(args):
+    from .network import build
+    spec = _load(args)
+    net = build(spec, seed=args.seed)
+    net.close()
+    print(f"{spec.source}: network '{spec.name}' is valid: {len(spec.groups)} groups, {len(spec.links)} links"
+          + (f", {len(spec.scales)} inner scale(s)" if spec.scales else "")
+          + (f", {len(spec.placement)} nodes" if spec.placement else ""))
+    return 0
+
+
+def cmd_plan(args):
+    from .describe import plan_text
+    from .network import build
+    spec = _load(args)
+    net = build(spec, seed=args.seed, threads=args.threads)
+    try:
+        print(plan_text(net))
+    finally:
+        net.close()
+    return 0
+
+
+def cmd_graph(args):
+    from .describe import graph_dot, write_graph
+    spec = _load(args)
+    if args.output:
+        write_graph(spec, args.output)
+        print(f"wrote {args.output}")
+    else:
+        sys.stdout.write(graph_dot(spec))
+    return 0
+
+
+def cmd_list(args):
+    from .describe import list_text
+    print(list_text(args.type))
+    return 0
+
+
+def cmd_schema(args):
+    from .schema import json_schema
+    text = json.dumps(json_schema(), indent=1)
+    if args.output:
+        Path(args.output).write_text(text)
+        print(f"wrote {args.output}")
+    else:
+        print(text)
+    return 0
+
+
+def cmd_plot(args):
+    from .plot import plot_run
+    out = plot_run(args.run_dir, args.output)
+    print(f"wrote {out}")
+    return 0
+
+
+def _net_args(p, network_optional=True):
+    p.add_argument("network", nargs="?" if network_optional else None,
+                   help=f"the network YAML file (default: networks/{DEFAULT_NETWORK})")
+    p.add_argument("--set", action="append", metavar="K=V",
+                   help="override a network param (vigilance=0.9) or any field by dotted path "
+                        "(groups.pr.params.threshold=0.8); repeatable")
+
+
+def make_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="neurosim", description="Neural architectures of robot "
+                                     "navigation as YAML graphs of groups and links.")
+    parser.add_argument("--debug", action="store_true", help="show Python tracebacks")
+    parser.add_argument("-v", "--verbose", action="store_true", help="log what happens")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    p = sub.add_parser("run", help="run a network headless")
+    _net_args(p)
+    p.add_argument("--steps", type=int, help="outer steps to run (default: until the sources end)")
+    p.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
+    p.add_argument("--record", metavar="G[.OUT],...", help="outputs to record, added to the file's record:")
+    p.add_argument("--out", metavar="DIR", help="run directory (default runs/NETWORK-TIME)")
+    p.add_argument("--threads", type=int, default=1, help="worker threads (default 1)")
+    p.add_argument("--profile", action="store_true", help="print a per-group timing table")
+    p.add_argument("--load-state", metavar="DIR", help="start from a checkpoint")
+    p.add_argument("--save-state", metavar="DIR", help="save a checkpoint at the end (or on Ctrl-C)")
+    p.add_argument("--no-check-finite", action="store_true", help="do not check outputs for NaN/inf")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("check", help="validate a network (spec and build) without running it")
+    _net_args(p)
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("plan", help="print the step plan: generations, scales, learning, delays")
+    _net_args(p)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--threads", type=int, default=1)
+    p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("graph", help="draw the network (-o net.png|.svg|.dot; DOT on stdout otherwise)")
+    _net_args(p)
+    p.add_argument("-o", "--output", metavar="FILE")
+    p.set_defaults(func=cmd_graph)
+
+    p = sub.add_parser("list", help="list group types, link types and learning rules with their params")
+    p.add_argument("type", nargs="?", help="one type to document in full")
+    p.set_defaults(func=cmd_list)
+
+    p = sub.add_parser("schema", help="print the JSON Schema of network files (for editors)")
+    p.add_argument("-o", "--output", metavar="FILE")
+    p.set_defaults(func=cmd_schema)
+
+    p = sub.add_parser("plot", help="plot a run directory: activities over steps, timings")
+    p.add_argument("run_dir")
+    p.add_argument("-o", "--output", metavar="FILE.png")
+    p.set_defaults(func=cmd_plot)
+
+    # Commands contributed by packages (e.g. `neurosim world` from groups.io.world).
+    for ep in entry_points(group="neurosim.commands"):
+        try:
+            ep.load()(sub)
+        except Exception as e:  # a broken plugin must not break the whole CLI
+            logging.getLogger(__name__).warning("command plugin %s failed to load: %s", ep.name, e)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = make_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="%(levelname)s %(name)s: %(message)s")
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except NeurosimError as e:
+        if args.debug:
+            raise
+        print(f"neurosim: error: {e}", file=sys.stderr)
+        return e.exit_code
+    except KeyboardInterrupt:
+        print("neurosim: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,175 @@
+"""Text and pictures of a network and of the registered types: ``neurosim list``,
+``neurosim plan``, ``neurosim graph``."""
+from __future__ import annotations
+
+import inspect
+from pathlib import Path
+
+from .errors import SpecError
+from .params import REQUIRED
+from .registry import GROUPS, RULES, TOPOLOGIES
+
+FAMILY_COLOURS = {
+    "io": "#8dd3c7", "vision": "#ffffb3", "place": "#bebada", "ratslam": "#fb8072",
+    "neocortex": "#80b1d3", "entorhinal": "#fdb462", "motor": "#b3de69", "basic": "#d9d9d9",
+}
+
+
+def _first_line(obj) -> str:
+    doc = inspect.getdoc(obj) or ""
+    return doc.strip().split("\n\n")[0].replace("\n", " ")
+
+
+def _param_lines(decls) -> list[str]:
+    lines = []
+    for k, d in decls.items():
+        default = "required" if d.default is REQUIRED else f"default {d.default!r}"
+        unit = f" [{d.unit}]" if d.unit else ""
+        rt = ", runtime" if d.runtime else ""
+        lines.append(f"    {k}: {d.expectation()}, {default}{unit}{rt}" + (f" — {d.doc}" if d.doc else ""))
+    return lines
+
+
+def list_text(name: str | None = None) -> str:
+    if name is not None:
+        for reg in (GROUPS, TOPOLOGIES, RULES):
+            if name in reg:
+                return _describe(reg, reg.get(name), full=True)
+        GROUPS.get(name)  # raises SpecError with a suggestion
+    out = []
+    for title, reg in (("Group types", GROUPS), ("Link types", TOPOLOGIES), ("Learning rules", RULES)):
+        out.append(f"{title}:")
+        for _n, cls in reg.items():
+            out.append(_describe(reg, cls, full=False))
+        out.append("")
+    out.append("`neurosim list TYPE` shows the whole documentation of one type.")
+    return "\n".join(out)
+
+
+def _describe(reg, cls, full: bool) -> str:
+    aliases = reg.aliases_of(cls.type_name)
+    head = f"  {cls.type_name}" + (f" (alias: {', '.join(aliases)})" if aliases else "")
+    lines = [head, f"    {_first_line(cls)}"]
+    if full:
+        doc = inspect.getdoc(cls) or ""
+        lines = [head, "", *("    " + l for l in doc.splitlines()), ""]
+    if cls.params:
+        lines.append("   params:")
+        lines += _param_lines(cls.params)
+    if reg is GROUPS:
+        if cls.roles:
+            lines.append("   inputs:")
+            for r, d in cls.roles.items():
+                flags = ", ".join(f for f in ("required" if d.required else "optional",
+                                              "several links" if d.multiple else "") if f)
+                topo = f", link types {', '.join(d.topologies)}" if d.topologies else ""
+                lines.append(f"    {r} ({flags}{topo})" + (f" — {d.doc}" if d.doc else ""))
+        outs = getattr(cls, "outputs_doc", None) or {}
+        if outs:
+            lines.append("   outputs:")
+            lines += [f"    {k} — {v}" for k, v in outs.items()]
+    return "\n".join(lines)
+
+
+def plan_text(network) -> str:
+    sched = network.scheduler
+    lines = [f"network {network.spec.name}: {len(network.groups)} groups, {len(network.links)} links, "
+             f"{sched.threads} thread(s)"]
+
+    def block_lines(block, indent):
+        pad = " " * indent
+        for gi, gen in enumerate(block.generations):
+            par = " (parallel)" if block.parallel and block.parallel[gi] else ""
+            names = []
+            for t in gen:
+                if t.group is None:
+                    names.append(t.name)
+                else:
+                    every = f" every {t.every}" if t.every > 1 else ""
+                    names.append(f"{t.name}{every}")
+            lines.append(f"{pad}generation {gi}{par}: {', '.join(names)}")
+            for t in gen:
+                if t.group is None:
+                    b = t.block
+                    until = ""
+                    if b.until is not None:
+                        s = network.spec.scales[b.name]
+                        until = f" or until {'.'.join(x for x in s.until if x)}"
+                    lines.append(f"{pad}  scale {b.name}: repeat {b.repeat}{until}")
+                    block_lines(b, indent + 4)
+        if block.learning:
+            lines.append(f"{pad}learning: " + "; ".join(f"{l.rule.type_name} on {l.label}" for l in block.learning))
+        if block.delayed:
+            lines.append(f"{pad}delay buffers: " + "; ".join(f"{l.label} (delay {l.delay})" for l in block.delayed))
+
+    lines.append("step:")
+    block_lines(sched.outer, 2)
+    lines.append("  record and publish, then the next step")
+    return "\n".join(lines)
+
+
+def graph_dot(spec) -> str:
+    lines = [f'digraph "{spec.name}" {{', "  rankdir=LR; node [shape=box, style=filled];"]
+    for name, g in spec.groups.items():
+        fam = g.type.split(".")[0]
+        colour = FAMILY_COLOURS.get(fam, "#ffffff")
+        scale = f"\\n[{g.scale}]" if g.scale else ""
+        lines.append(f'  "{name}" [label="{name}\\n{g.type}{scale}", fillcolor="{colour}"];')
+    for l in spec.links:
+        style = ", style=dashed" if l.delay else ""
+        out = f"{l.output} → " if l.output else ""
+        lines.append(f'  "{l.source}" -> "{l.target}" [label="{out}{l.role}\\n{l.type}"{style}];')
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def draw_graph(spec, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import networkx as nx
+    from matplotlib.patches import Patch
+
+    g = nx.MultiDiGraph()
+    for name in spec.groups:
+        g.add_node(name)
+    for l in spec.links:
+        g.add_edge(l.source, l.target, label=f"{l.role}/{l.type}" + (f" d{l.delay}" if l.delay else ""),
+                   delay=l.delay)
+    dag = spec.delay0_graph()
+    for layer, gen in enumerate(nx.topological_generations(dag)):
+        for n in gen:
+            g.nodes[n]["layer"] = layer
+    pos = nx.multipartite_layout(g, subset_key="layer")
+    fams = [spec.groups[n].type.split(".")[0] for n in g.nodes]
+    colours = [FAMILY_COLOURS.get(f, "#ffffff") for f in fams]
+    width = max(6, 2.2 * (max(nx.get_node_attributes(g, "layer").values(), default=0) + 1))
+    fig, ax = plt.subplots(figsize=(width, max(4, 0.9 * len(spec.groups))))
+    nx.draw_networkx_nodes(g, pos, node_color=colours, node_size=2600, node_shape="s", edgecolors="k", ax=ax)
+    nx.draw_networkx_labels(g, pos, labels={n: f"{n}\n{spec.groups[n].type}" for n in g.nodes},
+                            font_size=7, ax=ax)
+    solid = [(u, v) for u, v, d in g.edges(data=True) if not d["delay"]]
+    dashed = [(u, v) for u, v, d in g.edges(data=True) if d["delay"]]
+    nx.draw_networkx_edges(g, pos, edgelist=solid, arrows=True, node_size=2600, ax=ax)
+    nx.draw_networkx_edges(g, pos, edgelist=dashed, style="dashed", arrows=True, node_size=2600,
+                           connectionstyle="arc3,rad=0.3", ax=ax)
+    labels = {(u, v): d["label"] for u, v, d in g.edges(data=True)}
+    nx.draw_networkx_edge_labels(g, pos, edge_labels=labels, font_size=6, ax=ax)
+    ax.legend(handles=[Patch(color=FAMILY_COLOURS.get(f, "#fff"), label=f) for f in sorted(set(fams))],
+              loc="lower right", fontsize=7)
+    ax.set_title(f"{spec.name} — solid: delay 0, dashed: delayed (feedback)")
+    ax.axis("off")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def write_graph(spec, out: str) -> None:
+    path = Path(out)
+    suffix = path.suffix.lower()
+    if suffix == ".dot":
+        path.write_text(graph_dot(spec))
+    elif suffix in (".png", ".svg", ".pdf"):
+        draw_graph(spec, path)
+    else:
+        raise SpecError(f"-o {out}: expected a .png, .svg, .pdf or .dot file name")

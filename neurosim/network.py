@@ -1,0 +1,342 @@
+"""Build: a validated :class:`NetworkSpec` → a runnable :class:`Network` of groups
+and links (arrays allocated, kernels bound, step plan made)."""
+from __future__ import annotations
+
+import signal
+import zlib
+from pathlib import Path
+
+import numpy as np
+
+from .errors import BuildError, NeurosimError, SpecError, did_you_mean
+from .group import EndOfData, Group, InputInfo, Port
+from .links import InputLink
+from .params import ParamValues, resolve_params
+from .registry import GROUPS, RULES, TOPOLOGIES
+from .runtime import Scheduler, build_blocks
+from .spec import NetworkSpec
+
+_KIND = {"float": "f", "bool": "b", "int": "iu", "number": "fiub"}
+
+
+def group_rng(seed: int, name: str) -> np.random.Generator:
+    """The generator of one group: keyed by its name, so adding a group does not
+    perturb the others."""
+    key = zlib.crc32(name.encode("utf-8"))
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(key,))))
+
+
+def build(spec: NetworkSpec, *, seed: int = 0, threads: int = 1, check_finite: bool = True,
+          min_parallel_us: float = 150.0) -> "Network":
+    return Network(spec, seed=seed, threads=threads, check_finite=check_finite,
+                   min_parallel_us=min_parallel_us)
+
+
+class Network:
+    """Groups, links and the step plan of one network, ready to step."""
+
+    def __init__(self, spec: NetworkSpec, *, seed: int = 0, threads: int = 1,
+                 check_finite: bool = True, min_parallel_us: float = 150.0):
+        self.spec = spec
+        self.seed = int(seed)
+        self.check_finite = check_finite
+        self.step_count = 0
+        self.groups: dict[str, Group] = {}
+        self.links: list[InputLink] = []
+        self._stop_requested = False
+        self.scheduler = Scheduler(threads, min_parallel_us=min_parallel_us)
+        try:
+            self._build()
+        except BaseException:
+            self.scheduler.close()
+            raise
+
+    # ------------------------------------------------------------------ build
+    def _build(self):
+        spec = self.spec
+        order = _setup_order(spec)
+        ports: dict[str, dict[str, Port]] = {}
+        for name in order:
+            gs = spec.groups[name]
+            cls = GROUPS.get(gs.type)
+            p = resolve_params(cls.params, gs.params, lambda k, n=name: f"groups.{n}.params.{k}")
+            size = gs.size
+            if size is None and cls.default_size is not None:
+                size = (cls.default_size,) if isinstance(cls.default_size, int) else tuple(cls.default_size)
+            g = cls(name, p, size, group_rng(self.seed, name))
+            infos = {role: [] for role in cls.roles}
+            for l in spec.links:
+                if l.target != name:
+                    continue
+                src_ports = ports.get(l.source)
+                port = None
+                if src_ports is not None:
+                    port = _resolve_port(l, src_ports, GROUPS.get(spec.groups[l.source].type))
+                infos[l.role].append(InputInfo(l.source + (f".{l.output}" if l.output else ""),
+                                               port.shape if port else None,
+                                               port.dtype if port else None, l.type))
+            try:
+                out = g.setup(infos)
+            except NeurosimError as e:
+                raise type(e)(f"{gs.mark} groups.{name} ({gs.type}): {e}") from None
+            except Exception as e:
+                raise BuildError(f"{gs.mark} groups.{name} ({gs.type}): setup failed: "
+                                 f"{type(e).__name__}: {e}") from e
+            if not isinstance(out, dict) or not out or not all(isinstance(v, Port) for v in out.values()):
+                raise BuildError(f"groups.{name} ({gs.type}): setup() must return a non-empty "
+                                 f"dict of output name → Port, got {out!r}")
+            if g.shape is None:
+                main = out.get(cls.main_output) or next(iter(out.values()))
+                g.shape = main.shape
+            ports[name] = out
+            g.out = {k: np.zeros(v.shape, v.dtype) for k, v in out.items()}
+            self.groups[name] = g
+        # Links, in YAML order, bound to their target's roles.
+        bound: dict[str, dict[str, list[InputLink]]] = {n: {r: [] for r in GROUPS.get(spec.groups[n].type).roles}
+                                                        for n in spec.groups}
+        base_dirs = {}
+        for i, l in enumerate(spec.links):
+            src, tgt = self.groups[l.source], self.groups[l.target]
+            port_name = _resolve_port_name(l, ports[l.source], type(src))
+            port = ports[l.source][port_name]
+            label = f"{l.source}.{port_name} → {l.target} ({l.role})"
+            _check_role(l, label, port, tgt)
+            topo_cls = TOPOLOGIES.get(l.type)
+            base_dir = base_dirs.setdefault(l.mark.file if l.mark else "", Path(l.mark.file).parent
+                                            if l.mark else Path.cwd())
+            try:
+                topo = topo_cls(ParamValues(l.params, topo_cls.params), port.shape, tgt.shape,
+                                l.weights, group_rng(self.seed, f"link:{i}:{label}"), label, base_dir)
+            except NeurosimError as e:
+                raise BuildError(f"{l.mark} links[{i}]: {e}") from None
+            link = InputLink(l, i, src, port_name, tgt, topo, src.out[port_name])
+            if l.learning is not None:
+                rule_cls = RULES.get(l.learning["rule"])
+                rparams = {k: v for k, v in l.learning.items() if k not in ("rule", "gate")}
+                link.rule = rule_cls(ParamValues(rparams, rule_cls.params))
+                try:
+                    link.rule.check(link)
+                except NeurosimError as e:
+                    raise BuildError(f"{l.mark} links[{i}]: {e}") from None
+                if l.learning["gate"]:
+                    gname, _, gout = l.learning["gate"].partition(".")
+                    gate_port = _resolve_port_name(l, ports[gname], type(self.groups[gname]), gout or None)
+                    link.gate = self.groups[gname].out[gate_port]
+            self.links.append(link)
+            bound[l.target][l.role].append(link)
+        for name, g in self.groups.items():
+            g.inputs = {role: tuple(ls) for role, ls in bound[name].items()}
+            if any(l.rule is not None for ls in g.inputs.values() for l in ls):
+                g._masks()
+        for name, g in self.groups.items():
+            try:
+                g.init()
+            except NeurosimError as e:
+                raise type(e)(f"groups.{name} ({g.type_name}): {e}") from None
+            except Exception as e:
+                raise BuildError(f"groups.{name} ({g.type_name}): init failed: {type(e).__name__}: {e}") from e
+        finite = {n: [(k, a.reshape(-1)) for k, a in g.out.items() if a.dtype.kind == "f"]
+                  for n, g in self.groups.items()}
+        self.outer = build_blocks(self.groups, spec.groups, self.links, spec.scales, self.scheduler, finite)
+        # Record targets resolved here, so `neurosim check` catches a bad output name.
+        self.record_items = []
+        for r in spec.record:
+            g = self.groups[r.group]
+            out = _resolve_port_name(r, ports[r.group], type(g), r.output, what="record")
+            self.record_items.append((f"{r.group}.{out}", g.out[out], r.every))
+
+    # ------------------------------------------------------------------- run
+    def step(self) -> None:
+        """Compute one outer step (raises EndOfData when a source is exhausted)."""
+        self.scheduler.run_step(self.step_count, self.check_finite)
+        self.step_count += 1
+
+    def default_steps(self) -> int | None:
+        lengths = [g.length() for g in self.groups.values()]
+        lengths = [n for n in lengths if n is not None]
+        return min(lengths) if lengths else None
+
+    def run(self, steps: int | None, *, recorder=None, progress: bool = False,
+            handle_signals: bool = False, on_step=None) -> int:
+        """Run ``steps`` outer steps (``None``: until the sources end). Returns the
+        number of steps run. Ctrl-C / SIGTERM (with ``handle_signals``) stop
+        cleanly after the current step."""
+        if steps is None:
+            steps = self.default_steps()
+            if steps is None:
+                raise BuildError("the network has no finite source: give --steps N")
+        bar = None
+        if progress:
+            from tqdm import tqdm
+            bar = tqdm(total=steps, unit="step", dynamic_ncols=True, mininterval=0.5, leave=False)
+        old = {}
+        if handle_signals:
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                old[sig] = signal.signal(sig, self._request_stop)
+        done = 0
+        try:
+            for _ in range(steps):
+                if self._stop_requested:
+                    break
+                try:
+                    self.step()
+                except EndOfData:
+                    break
+                if recorder is not None:
+                    recorder.record(self.step_count - 1)
+                if on_step is not None:
+                    on_step(self)
+                done += 1
+                if bar is not None:
+                    bar.update(1)
+        finally:
+            if bar is not None:
+                bar.close()
+            for sig, h in old.items():
+                signal.signal(sig, h)
+        return done
+
+    def _request_stop(self, signum, frame):
+        self._stop_requested = True
+
+    def request_stop(self) -> None:
+        self._stop_requested = True
+
+    @property
+    def stopped_by_signal(self) -> bool:
+        return self._stop_requested
+
+    def close(self) -> None:
+        self.scheduler.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # ---------------------------------------------------------------- timing
+    def timings(self) -> dict[str, dict]:
+        out = {}
+        for block in self.scheduler.blocks:
+            for task in block.tasks():
+                if task.group is not None:
+                    out[task.name] = {"mean_us": round(task.mean_us, 3), "calls": task.calls,
+                                      "total_s": round(task.time_s, 6)}
+        return out
+
+    # ----------------------------------------------------------------- state
+    def get_state(self) -> tuple[dict[str, np.ndarray], dict]:
+        """All learned and dynamic state: group state, outputs, link weights,
+        delay buffers (arrays) and RNG states + step counter (JSON)."""
+        arrays: dict[str, np.ndarray] = {}
+        meta: dict = {"step": self.step_count, "rng": {}, "groups": {}, "links": []}
+        for name, g in self.groups.items():
+            st = g.get_state()
+            for k, v in st.items():
+                arrays[f"group/{name}/{k}"] = np.asarray(v)
+            for k, v in g.out.items():
+                arrays[f"out/{name}/{k}"] = v.copy()
+            meta["rng"][name] = g.rng.bit_generator.state
+            meta["groups"][name] = {"type": g.type_name, "state": sorted(st)}
+        for link in self.links:
+            for k, v in link.topology.get_state().items():
+                arrays[f"link/{link.index}/{k}"] = v
+            for j, h in enumerate(link.history_state()):
+                arrays[f"hist/{link.index}/{j}"] = h
+            meta["links"].append(link.label)
+        return arrays, meta
+
+    def set_state(self, arrays: dict[str, np.ndarray], meta: dict, where: str = "checkpoint") -> None:
+        """Load what :meth:`get_state` gave; refuses anything incompatible before
+        changing a single value (never a partial load)."""
+        problems = []
+        mine = {n: g.type_name for n, g in self.groups.items()}
+        theirs = {n: d["type"] for n, d in meta.get("groups", {}).items()}
+        if mine != theirs:
+            missing = sorted(set(mine) - set(theirs))
+            extra = sorted(set(theirs) - set(mine))
+            changed = sorted(n for n in set(mine) & set(theirs) if mine[n] != theirs[n])
+            if missing:
+                problems.append(f"groups not in the checkpoint: {', '.join(missing)}")
+            if extra:
+                problems.append(f"groups in the checkpoint but not in the network: {', '.join(extra)}")
+            for n in changed:
+                problems.append(f"group '{n}' is {mine[n]} in the network, {theirs[n]} in the checkpoint")
+        labels = [l.label for l in self.links]
+        if labels != meta.get("links"):
+            problems.append("the links differ (checkpoint: " + "; ".join(meta.get("links", [])) +
+                            " — network: " + "; ".join(labels) + ")")
+        if not problems:
+            current, _ = self.get_state()
+            for k, v in current.items():
+                if k not in arrays:
+                    problems.append(f"missing array '{k}'")
+                elif np.shape(arrays[k]) != np.shape(v) or np.asarray(arrays[k]).dtype != np.asarray(v).dtype:
+                    problems.append(f"'{k}' is {np.asarray(arrays[k]).dtype}{list(np.shape(arrays[k]))} in "
+                                    f"the checkpoint, {np.asarray(v).dtype}{list(np.shape(v))} in the network")
+            for k in arrays:
+                if k not in current:
+                    problems.append(f"unexpected array '{k}'")
+        if problems:
+            raise BuildError(f"{where}: incompatible with network '{self.spec.name}': " + "; ".join(problems[:8])
+                             + (f" (and {len(problems) - 8} more)" if len(problems) > 8 else ""))
+        for name, g in self.groups.items():
+            prefix = f"group/{name}/"
+            g.set_state({k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)})
+            for k, a in g.out.items():
+                np.copyto(a, arrays[f"out/{name}/{k}"])
+            g.rng.bit_generator.state = meta["rng"][name]
+        for link in self.links:
+            st = {k.split("/", 2)[2]: v for k, v in arrays.items() if k.startswith(f"link/{link.index}/")}
+            if st:
+                link.topology.set_state(st)
+            link.set_history([arrays[f"hist/{link.index}/{j}"] for j in range(link.delay)])
+        self.step_count = int(meta["step"])
+
+
+def _setup_order(spec: NetworkSpec) -> list[str]:
+    """Groups in dataflow order (delay-0 DAG), ties in YAML order."""
+    import networkx as nx
+    g = spec.delay0_graph()
+    pos = {n: i for i, n in enumerate(spec.groups)}
+    return list(nx.lexicographical_topological_sort(g, key=pos.get))
+
+
+def _resolve_port_name(l, ports: dict[str, Port], cls, output: str | None = "__link__",
+                       what: str = "links") -> str:
+    out = l.output if output == "__link__" else output
+    if out is None:
+        if cls.main_output in ports:
+            return cls.main_output
+        if len(ports) == 1:
+            return next(iter(ports))
+        raise SpecError(f"{l.mark} {what}: group '{getattr(l, 'source', getattr(l, 'group', '?'))}' has "
+                        f"several outputs ({', '.join(ports)}); name one as group.output")
+    if out not in ports:
+        gname = getattr(l, "source", None) or getattr(l, "group", "?")
+        raise SpecError(f"{l.mark} {what}: group '{gname}' has no output '{out}'"
+                        f"{did_you_mean(out, ports)} (outputs: {', '.join(ports)})")
+    return out
+
+
+def _resolve_port(l, ports, cls) -> Port:
+    return ports[_resolve_port_name(l, ports, cls)]
+
+
+def _check_role(l, label: str, port: Port, tgt: Group) -> None:
+    decl = type(tgt).roles[l.role]
+    where = f"{l.mark} links: {label}"
+    if decl.dtype is not None and port.dtype.kind not in _KIND[decl.dtype]:
+        raise BuildError(f"{where}: role '{l.role}' of {tgt.type_name} expects {decl.dtype} values, "
+                         f"the source output is {port.dtype}")
+    if decl.ndim is not None:
+        ok = (len(port.shape) in decl.ndim) if isinstance(decl.ndim, tuple) else len(port.shape) == decl.ndim
+        if not ok:
+            raise BuildError(f"{where}: role '{l.role}' of {tgt.type_name} expects a {decl.ndim}-D input, "
+                             f"the source output has shape {port.shape}")
+    if decl.size is not None and port.size != decl.size:
+        raise BuildError(f"{where}: role '{l.role}' of {tgt.type_name} expects {decl.size} value(s), "
+                         f"the source output has shape {port.shape}")
+
+
