@@ -434,6 +434,8 @@ def _validate_groups(doc: YDict, scales) -> dict[str, GroupSpec]:
         pc = gctx.child(body, "params")
         resolved = resolve_params(cls.params, dict(pnode), pc.where(pnode))
         scale = body.get("scale")
+        if scale is not None and not isinstance(scale, str):
+            raise gctx.child(body, "scale").err(f"expected the name of a scale, got {scale!r}")
         if scale is not None and scale not in scales:
             raise gctx.child(body, "scale").err(f"unknown scale '{scale}'{did_you_mean(scale, scales)}"
                                                 f" (declare it under scales:)")
@@ -524,7 +526,7 @@ def _validate_weights(w, ctx: _Ctx, topo) -> dict:
     if not isinstance(w, dict):
         raise ctx.err(f"expected a number, an init name or a mapping {{init: ..., ...}}, got {w!r}")
     init = w.get("init", "constant")
-    if init not in WEIGHT_INITS:
+    if not isinstance(init, str) or init not in WEIGHT_INITS:
         raise ctx.err(f"unknown weight init '{init}'{did_you_mean(init, WEIGHT_INITS)} "
                       f"(one of: {', '.join(WEIGHT_INITS)})")
     out = {"init": init, **WEIGHT_INITS[init]}
@@ -553,6 +555,8 @@ def _validate_learning(l, ctx: _Ctx, topo, groups) -> dict | None:
     if not isinstance(l, dict) or "rule" not in l:
         raise ctx.err(f"expected a rule name or a mapping {{rule: ..., gate: group.output, ...}}, got {l!r}")
     rctx = ctx.child(l, "rule")
+    if not isinstance(l["rule"], str):
+        raise rctx.err(f"expected a learning rule name, got {l['rule']!r}")
     rule = RULES.get(l["rule"], where=f"{rctx.mark()} {rctx.path}")
     if not topo.learnable:
         raise ctx.err(f"links of type '{topo.type_name}' have no weights to learn")
@@ -666,7 +670,7 @@ def _validate_placement(doc, groups):
             raise nctx.err(f"expected a non-empty list of group names, got {members!r}")
         for j, gname in enumerate(members):
             gctx = _Ctx(members, j, f"placement.{node_name}[{j}]")
-            if gname not in groups:
+            if not isinstance(gname, str) or gname not in groups:
                 raise gctx.err(f"unknown group '{gname}'{did_you_mean(gname, groups)}")
             if gname in placed:
                 raise gctx.err(f"group '{gname}' is already placed on node '{placed[gname]}' "
