@@ -277,6 +277,13 @@ class Group:
         return {}
 
     @classmethod
+    def example_params(cls, tmp_path) -> dict:
+        """Params to build the group with in the contract tests, for types whose
+        defaults need a resource (a vocabulary file, a dataset path); ``tmp_path``
+        is a scratch folder to write such a resource into."""
+        return {}
+
+    @classmethod
     def example_links(cls) -> dict[str, dict]:
         """Per role, the link the contract tests feed it through, e.g.
         ``{"in": {"type": "one_to_all", "learning": "one_shot"}}`` (default: the

@@ -58,10 +58,11 @@ def drive(cls, params: dict | None = None, inputs: dict[str, list[np.ndarray]] |
     p = resolve_params(cls.params, dict(params or {}), lambda k: f"{cls.type_name}.params.{k}" if k else cls.type_name)
     rng = group_rng(seed, name)
     if size is None:
-        size = cls.example_size() if cls.default_size is None else cls.default_size
+        size = cls.default_size
     shape = None if size is None else ((size,) if isinstance(size, (int, np.integer)) else tuple(size))
     g = cls(name, p, shape, rng)
-    inputs = {r: [np.array(a, copy=True) for a in arrs] for r, arrs in (inputs or {}).items()}
+    # the caller's arrays are used as they are, so a test can change them between steps
+    inputs = {r: [np.asarray(a) for a in arrs] for r, arrs in (inputs or {}).items()}
     links = links or {}
     infos = {role: [] for role in cls.roles}
     types = {}
@@ -98,3 +99,9 @@ def drive(cls, params: dict | None = None, inputs: dict[str, list[np.ndarray]] |
     g.inputs = {r: tuple(ls) for r, ls in bound.items()}
     g.init()
     return Harness(g, ports, inputs, bound)
+
+
+def make_group(cls, params: dict | None = None, inputs: dict[str, list[np.ndarray]] | None = None,
+               seed: int = 0, **kw) -> Group:
+    """The group of :func:`drive`, built and bound, not yet stepped."""
+    return drive(cls, params, inputs, seed=seed, **kw).group

@@ -11,7 +11,7 @@ import copy
 import numpy as np
 import pytest
 
-from neurosim import GROUPS, RULES, TOPOLOGIES, SpecError
+from neurosim import GROUPS, RULES, TOPOLOGIES, BuildError, SpecError
 from neurosim.links import InputLink
 from neurosim.params import ParamValues, resolve_params
 from neurosim.testing import drive
@@ -19,12 +19,18 @@ from neurosim.testing import drive
 GROUP_TYPES = [n for n in GROUPS.names() if not n.startswith("test.")]
 
 
-def _harness(name, seed=0):
+def _harness(name, tmp_path, seed=0):
     cls = GROUPS.get(name)
-    params = resolve_params(cls.params, {}, lambda k: k)
+    given = cls.example_params(tmp_path)
+    params = resolve_params(cls.params, given, lambda k: k)
     rng = np.random.default_rng(1234)
     inputs = cls.example_inputs(params, rng)
-    return drive(cls, {}, inputs, seed=seed, links=cls.example_links())
+    try:
+        return drive(cls, given, inputs, seed=seed, links=cls.example_links(), size=cls.example_size())
+    except BuildError as e:
+        if "pip install" in str(e):  # an optional extra that this machine lacks
+            pytest.skip(str(e))
+        raise
 
 
 def _snapshot(h):
@@ -36,8 +42,8 @@ def group_type(request):
     return request.param
 
 
-def test_builds_from_defaults_and_keeps_outputs(group_type):
-    h = _harness(group_type)
+def test_builds_from_defaults_and_keeps_outputs(group_type, tmp_path):
+    h = _harness(group_type, tmp_path)
     arrays = dict(h.out)
     shapes = {k: (v.shape, v.dtype) for k, v in arrays.items()}
     h.step(3)
@@ -58,22 +64,22 @@ def test_rejects_invalid_params(group_type):
         resolve_params(cls.params, {"no_such_param_xyz": 1}, lambda k: f"groups.g.params.{k}")
 
 
-def test_same_seed_same_result(group_type):
-    a, b = _harness(group_type, seed=3), _harness(group_type, seed=3)
+def test_same_seed_same_result(group_type, tmp_path):
+    a, b = _harness(group_type, tmp_path, seed=3), _harness(group_type, tmp_path, seed=3)
     a.step(3)
     b.step(3)
     for k in a.out:
         assert np.array_equal(a.out[k], b.out[k], equal_nan=True), k
 
 
-def test_state_round_trips(group_type):
-    a = _harness(group_type, seed=5)
+def test_state_round_trips(group_type, tmp_path):
+    a = _harness(group_type, tmp_path, seed=5)
     a.step(2)
     state = copy.deepcopy(a.group.get_state())
     rng_state = copy.deepcopy(a.group.rng.bit_generator.state)
     weights = [l.topology.get_state() for ls in a.links.values() for l in ls]
     outs = _snapshot(a)
-    b = _harness(group_type, seed=99)
+    b = _harness(group_type, tmp_path, seed=99)
     b.group.set_state(state)
     b.group.rng.bit_generator.state = rng_state
     for l, w in zip([l for ls in b.links.values() for l in ls], weights):
@@ -92,8 +98,8 @@ WITH_REFERENCE = [n for n in GROUP_TYPES if hasattr(GROUPS.get(n), "step_referen
 
 
 @pytest.mark.parametrize("group_type", WITH_REFERENCE)
-def test_reference_agrees(group_type):
-    a, b = _harness(group_type), _harness(group_type)
+def test_reference_agrees(group_type, tmp_path):
+    a, b = _harness(group_type, tmp_path), _harness(group_type, tmp_path)
     a.group.step()
     b.group.step_reference()
     for k in a.out:
