@@ -100,6 +100,15 @@ def _leaky_step(v, s, inv_tau, theta, out):
         out[i] = y if y > 0.0 else 0.0
 
 
+@njit(nogil=True, cache=True)
+def _leaky_step_diag(v, w, x, inv_tau, theta, out):
+    # the same update with s = w ∘ x fused in (one one_to_one link, the common case)
+    for i in range(v.size):
+        v[i] += (w[i] * x[i] - v[i]) * inv_tau
+        y = v[i] - theta
+        out[i] = y if y > 0.0 else 0.0
+
+
 @register_group("basic.leaky")
 class Leaky(Group):
     """Leaky integrator neurons:
@@ -130,13 +139,27 @@ class Leaky(Group):
         self._s = np.zeros(self.n, np.float32)
         return {"out": Port(self.shape)}
 
+    def init(self):
+        # bound once: this group is the engine benchmark's unit of work
+        self._excite = bool(self.inputs["in"])
+        self._inhibit = bool(self.inputs["inhibit"])
+        self._inv_tau = np.float32(1.0 / self.p.tau)
+        self._theta = np.float32(self.p.threshold)
+        self._out = self.out["out"].reshape(-1)
+        links = self.inputs["in"]
+        self._diag = None
+        if len(links) == 1 and not self._inhibit and links[0].topology.layout == "diag":
+            self._diag = (links[0].w, links[0].x.reshape(-1))
+
     def step(self):
-        s = self.weighted_sum("in").reshape(-1) if self.has_input("in") else self._zero
-        if self.has_input("inhibit"):
+        if self._diag is not None:
+            _leaky_step_diag(self.v, self._diag[0], self._diag[1], self._inv_tau, self._theta, self._out)
+            return
+        s = self.weighted_sum("in").reshape(-1) if self._excite else self._zero
+        if self._inhibit:
             np.subtract(s, self.weighted_sum("inhibit").reshape(-1), out=self._s)
             s = self._s
-        _leaky_step(self.v, s, np.float32(1.0 / self.p.tau), np.float32(self.p.threshold),
-                    self.out["out"].reshape(-1))
+        _leaky_step(self.v, s, self._inv_tau, self._theta, self._out)
 
     @classmethod
     def example_inputs(cls, params, rng):

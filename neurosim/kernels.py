@@ -6,13 +6,14 @@ import numpy as np
 from numba import njit
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True, cache=True, fastmath={"reassoc"})
 def all_finite(a):
+    # x·0 is 0 for finite x and NaN for NaN/±inf; "reassoc" (and only it) lets the
+    # sum vectorise while keeping IEEE NaN semantics.
+    s = a.dtype.type(0.0)
     for i in range(a.size):
-        v = a[i]
-        if not (v - v == 0.0):  # NaN and ±inf fail this
-            return False
-    return True
+        s += a[i] * a.dtype.type(0.0)
+    return s == 0.0
 
 
 @njit(nogil=True, cache=True)

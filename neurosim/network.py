@@ -216,6 +216,13 @@ class Network:
         self.close()
 
     # ---------------------------------------------------------------- timing
+    def reset_timings(self) -> None:
+        for block in self.scheduler.blocks:
+            block.time_s, block.calls = 0.0, 0
+            for task in block.tasks():
+                if task.group is not None:
+                    task.time_s, task.calls = 0.0, 0
+
     def timings(self) -> dict[str, dict]:
         out = {}
         for block in self.scheduler.blocks:
