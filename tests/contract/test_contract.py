@@ -28,8 +28,8 @@ def _harness(name, tmp_path, seed=0):
     try:
         return drive(cls, given, inputs, seed=seed, links=cls.example_links(), size=cls.example_size())
     except BuildError as e:
-        if "pip install" in str(e):  # an optional extra that this machine lacks
-            pytest.skip(str(e))
+        if "pip install" in str(e) or "dataset folder not found" in str(e):
+            pytest.skip(str(e))  # an optional extra, or the real data, that this machine lacks
         raise
 
 
