@@ -15,8 +15,9 @@ def data_root(required: bool = True) -> Path | None:
     :class:`BuildError` naming the paths tried and how to set it."""
     env = os.environ.get("NEUROSIM_DATA")
     tried = []
-    candidates = [Path(env)] if env else []
-    candidates += [_PROJECT_ROOT.parent / "shared" / "data", Path.cwd().parent / "shared" / "data"]
+    # an explicit NEUROSIM_DATA is the only place looked at: a typo must not fall back silently
+    candidates = [Path(env)] if env else [_PROJECT_ROOT.parent / "shared" / "data",
+                                          Path.cwd().parent / "shared" / "data"]
     for c in candidates:
         tried.append(str(c))
         if c.is_dir():
