@@ -37,10 +37,11 @@ def _fsync_dir(path: Path) -> None:
         os.close(fd)
 
 
-def save(network, directory: str | Path) -> Path:
+def save(network, directory: str | Path, only: set[str] | None = None) -> Path:
+    """Save the network's state (``only``: these groups and the links feeding them)."""
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
-    arrays, meta = network.get_state()
+    arrays, meta = network.get_state(only)
     tmp = d / f".state-{os.getpid()}-{time.monotonic_ns()}.tmp"
     with open(tmp, "wb") as fh:
         np.savez(fh, **arrays)
@@ -108,7 +109,7 @@ def read(directory: str | Path) -> tuple[dict[str, np.ndarray], dict]:
     return arrays, manifest
 
 
-def load(network, directory: str | Path) -> dict:
+def load(network, directory: str | Path, only: set[str] | None = None) -> dict:
     arrays, manifest = read(directory)
-    network.set_state(arrays, manifest, where=str(Path(directory) / "manifest.json"))
+    network.set_state(arrays, manifest, where=str(Path(directory) / "manifest.json"), only=only)
     return manifest

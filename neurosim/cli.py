@@ -138,6 +138,38 @@ def cmd_plot(args):
     return 0
 
 
+def _node_options(args, node):
+    from .distributed import NodeOptions
+    return NodeOptions(node=node, mode=args.mode, timeout=args.timeout, wait_peers=args.wait_peers,
+                       window=args.window, run_id=args.run, listen=args.listen or [],
+                       connect=args.connect or [], zenoh_config=args.zenoh_config)
+
+
+def cmd_node(args):
+    from .distributed import run_node
+    spec = _load(args)
+    res = run_node(spec, _node_options(args, args.node), steps=args.steps, seed=args.seed,
+                   out_dir=Path(args.out) if args.out else None,
+                   save_state=Path(args.save_state) if args.save_state else None,
+                   load_state=Path(args.load_state) if args.load_state else None,
+                   threads=args.threads, progress=not args.no_progress)
+    print(f"node {args.node}: {res['steps']} steps ({res['steps_per_s']} steps/s), {res['stopped']}")
+    return 0
+
+
+def cmd_launch(args):
+    from .distributed import launch
+    spec = _load(args)
+    out = Path(args.out) if args.out else Path("runs") / f"{spec.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    res = launch(Path(args.network), spec, steps=args.steps, out_dir=out, seed=args.seed, mode=args.mode,
+                 timeout=args.timeout, save_state=Path(args.save_state) if args.save_state else None,
+                 load_state=Path(args.load_state) if args.load_state else None, overrides=args.set)
+    for n, info in res["nodes"].items():
+        print(f"node {n}: {info['steps']} steps ({info['steps_per_s']} steps/s), {info['stopped']}")
+    print(f"results in {out}")
+    return 0
+
+
 def _net_args(p, network_optional=True):
     p.add_argument("network", nargs="?" if network_optional else None,
                    help=f"the network YAML file (default: networks/{DEFAULT_NETWORK})")
@@ -195,6 +227,36 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("run_dir")
     p.add_argument("-o", "--output", metavar="FILE.png")
     p.set_defaults(func=cmd_plot)
+
+    def dist_args(p):
+        p.add_argument("--steps", type=int, help="outer steps (default: until the sources end)")
+        p.add_argument("--seed", type=int, default=0)
+        p.add_argument("--out", metavar="DIR", help="run directory (recordings, manifests)")
+        p.add_argument("--mode", default="sync", choices=("sync", "async"),
+                       help="sync: bit-identical to one process; async: latest value (live robots)")
+        p.add_argument("--timeout", type=float, default=5.0,
+                       help="seconds without an answer before a peer counts as gone (default 5)")
+        p.add_argument("--save-state", metavar="DIR", help="save each node's state (DIR/NODE with launch)")
+        p.add_argument("--load-state", metavar="DIR", help="start each node from its saved state")
+
+    p = sub.add_parser("node", help="run one node of a distributed network (see placement:)")
+    _net_args(p, network_optional=False)
+    p.add_argument("--node", required=True, help="the node to run (a key of placement:)")
+    dist_args(p)
+    p.add_argument("--run", default="main", help="run id: nodes of one run share it (default main)")
+    p.add_argument("--listen", action="append", metavar="ENDPOINT", help="e.g. tcp/0.0.0.0:7447; repeatable")
+    p.add_argument("--connect", action="append", metavar="ENDPOINT", help="e.g. tcp/HOST:7447; repeatable")
+    p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config (TLS, access control, ...)")
+    p.add_argument("--wait-peers", type=float, default=30.0, help="seconds to wait for the other nodes")
+    p.add_argument("--window", type=int, default=8, help="max steps a producer runs ahead (sync)")
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=cmd_node)
+
+    p = sub.add_parser("launch", help="run every node of a distributed network on this machine")
+    _net_args(p, network_optional=False)
+    dist_args(p)
+    p.set_defaults(func=cmd_launch)
 
     # Commands contributed by packages (e.g. `neurosim world` from groups.io.world).
     for ep in entry_points(group="neurosim.commands"):

@@ -233,12 +233,16 @@ class Network:
         return out
 
     # ----------------------------------------------------------------- state
-    def get_state(self) -> tuple[dict[str, np.ndarray], dict]:
+    def get_state(self, only: set[str] | None = None) -> tuple[dict[str, np.ndarray], dict]:
         """All learned and dynamic state: group state, outputs, link weights,
-        delay buffers (arrays) and RNG states + step counter (JSON)."""
+        delay buffers (arrays) and RNG states + step counter (JSON). ``only``
+        restricts it to some groups and the links that feed them (one node of a
+        distributed run)."""
         arrays: dict[str, np.ndarray] = {}
         meta: dict = {"step": self.step_count, "rng": {}, "groups": {}, "links": []}
         for name, g in self.groups.items():
+            if only is not None and name not in only:
+                continue
             st = g.get_state()
             for k, v in st.items():
                 arrays[f"group/{name}/{k}"] = np.asarray(v)
@@ -247,6 +251,8 @@ class Network:
             meta["rng"][name] = g.rng.bit_generator.state
             meta["groups"][name] = {"type": g.type_name, "state": sorted(st)}
         for link in self.links:
+            if only is not None and link.target.name not in only:
+                continue
             for k, v in link.topology.get_state().items():
                 arrays[f"link/{link.index}/{k}"] = v
             for j, h in enumerate(link.history_state()):
@@ -254,11 +260,12 @@ class Network:
             meta["links"].append(link.label)
         return arrays, meta
 
-    def set_state(self, arrays: dict[str, np.ndarray], meta: dict, where: str = "checkpoint") -> None:
+    def set_state(self, arrays: dict[str, np.ndarray], meta: dict, where: str = "checkpoint",
+                  only: set[str] | None = None) -> None:
         """Load what :meth:`get_state` gave; refuses anything incompatible before
         changing a single value (never a partial load)."""
         problems = []
-        mine = {n: g.type_name for n, g in self.groups.items()}
+        mine = {n: g.type_name for n, g in self.groups.items() if only is None or n in only}
         theirs = {n: d["type"] for n, d in meta.get("groups", {}).items()}
         if mine != theirs:
             missing = sorted(set(mine) - set(theirs))
@@ -270,12 +277,13 @@ class Network:
                 problems.append(f"groups in the checkpoint but not in the network: {', '.join(extra)}")
             for n in changed:
                 problems.append(f"group '{n}' is {mine[n]} in the network, {theirs[n]} in the checkpoint")
-        labels = [l.label for l in self.links]
+        links = [l for l in self.links if only is None or l.target.name in only]
+        labels = [l.label for l in links]
         if labels != meta.get("links"):
             problems.append("the links differ (checkpoint: " + "; ".join(meta.get("links", [])) +
                             " — network: " + "; ".join(labels) + ")")
         if not problems:
-            current, _ = self.get_state()
+            current, _ = self.get_state(only)
             for k, v in current.items():
                 if k not in arrays:
                     problems.append(f"missing array '{k}'")
@@ -289,12 +297,14 @@ class Network:
             raise BuildError(f"{where}: incompatible with network '{self.spec.name}': " + "; ".join(problems[:8])
                              + (f" (and {len(problems) - 8} more)" if len(problems) > 8 else ""))
         for name, g in self.groups.items():
+            if only is not None and name not in only:
+                continue
             prefix = f"group/{name}/"
             g.set_state({k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)})
             for k, a in g.out.items():
                 np.copyto(a, arrays[f"out/{name}/{k}"])
             g.rng.bit_generator.state = meta["rng"][name]
-        for link in self.links:
+        for link in links:
             st = {k.split("/", 2)[2]: v for k, v in arrays.items() if k.startswith(f"link/{link.index}/")}
             if st:
                 link.topology.set_state(st)

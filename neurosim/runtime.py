@@ -249,6 +249,9 @@ class Scheduler:
 
 
 def _parallel_safe(task) -> bool:
+    flag = getattr(task, "parallel_safe", None)
+    if flag is not None:
+        return flag
     g = task.group
     return True if g is None else type(g).parallel_safe
 

@@ -1,0 +1,266 @@
+"""The wire and the fabric: arrays as a small checked header plus raw bytes, and
+the Zenoh session of one node (publishers, subscribers, liveliness, progress).
+
+Nothing received is ever unpickled or evaluated: a payload is a fixed binary
+header (magic, version, dtype code, ndim, step, iteration, shape) followed by
+the array bytes, checked against the output it must be (dtype, shape, length)
+before it is used. A malformed or oversized payload is dropped and counted.
+
+Zenoh callbacks never do blocking work: they put the raw bytes into a
+``queue.SimpleQueue`` that the scheduler drains at the step barrier.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import queue
+import struct
+import threading
+import time
+from contextlib import contextmanager
+
+import numpy as np
+
+from .errors import TransportError
+
+log = logging.getLogger(__name__)
+
+MAGIC = b"NSM1"
+_HEAD = struct.Struct("<4sBBBxqi")       # magic, version, dtype code, ndim, pad, step, iteration
+_DTYPES = [np.dtype(t) for t in ("float32", "float64", "int8", "int16", "int32", "int64",
+                                 "uint8", "uint16", "uint32", "uint64", "bool")]
+_CODE = {d: i for i, d in enumerate(_DTYPES)}
+MAX_NDIM = 8
+
+
+def header_size(ndim: int) -> int:
+    return _HEAD.size + 8 * ndim
+
+
+class Encoder:
+    """A preallocated message buffer for one output: ``encode(step, it)`` writes
+    the header and copies the array in, ready for ``publisher.put``."""
+
+    def __init__(self, array: np.ndarray):
+        self.array = array
+        dt = np.dtype(array.dtype)
+        if dt not in _CODE:
+            raise TransportError(f"cannot send arrays of dtype {dt}")
+        self.hsize = header_size(array.ndim)
+        self.buf = bytearray(self.hsize + array.nbytes)
+        _HEAD.pack_into(self.buf, 0, MAGIC, 1, _CODE[dt], array.ndim, 0, 0)
+        struct.pack_into(f"<{array.ndim}q", self.buf, _HEAD.size, *array.shape)
+        self.view = np.frombuffer(self.buf, dtype=dt, count=array.size, offset=self.hsize).reshape(array.shape)
+
+    def encode(self, step: int, iteration: int = 0) -> bytearray:
+        struct.pack_into("<qi", self.buf, 8, step, iteration)
+        np.copyto(self.view, self.array)
+        return self.buf
+
+
+def decode(payload: bytes, dtype: np.dtype, shape: tuple[int, ...]) -> tuple[int, int, np.ndarray]:
+    """Check a payload against the expected dtype/shape; returns (step, iteration,
+    a zero-copy view of the array). Raises ValueError on anything unexpected."""
+    n = len(payload)
+    if n < _HEAD.size:
+        raise ValueError("payload shorter than the header")
+    magic, version, code, ndim, step, it = _HEAD.unpack_from(payload, 0)
+    if magic != MAGIC or version != 1:
+        raise ValueError("not a neurosim array message")
+    if code >= len(_DTYPES) or _DTYPES[code] != np.dtype(dtype):
+        raise ValueError(f"dtype code {code}, expected {np.dtype(dtype)}")
+    if ndim > MAX_NDIM or ndim != len(shape):
+        raise ValueError(f"ndim {ndim}, expected {len(shape)}")
+    got = struct.unpack_from(f"<{ndim}q", payload, _HEAD.size)
+    if tuple(got) != tuple(shape):
+        raise ValueError(f"shape {got}, expected {shape}")
+    hs = header_size(ndim)
+    expected = hs + int(np.prod(shape, dtype=np.int64)) * np.dtype(dtype).itemsize
+    if n != expected:
+        raise ValueError(f"{n} bytes, expected {expected}")
+    return step, it, np.frombuffer(payload, dtype=dtype, offset=hs).reshape(shape)
+
+
+def zenoh_config(listen=(), connect=(), config_file: str | None = None):
+    """Explicit endpoints, multicast scouting off (unless a config file says
+    otherwise); ``config_file`` passes Zenoh's own settings (TLS, access control)."""
+    import zenoh
+    if config_file:
+        try:
+            conf = zenoh.Config.from_file(config_file)
+        except Exception as e:
+            raise TransportError(f"{config_file}: not a valid Zenoh configuration ({e})") from None
+    else:
+        conf = zenoh.Config()
+        conf.insert_json5("mode", '"peer"')
+        conf.insert_json5("scouting/multicast/enabled", "false")
+    if listen:
+        conf.insert_json5("listen/endpoints", json.dumps(list(listen)))
+    if connect:
+        conf.insert_json5("connect/endpoints", json.dumps(list(connect)))
+    return conf
+
+
+class Inbox:
+    """Messages of one remote output, queued by the Zenoh callback and drained
+    by the scheduler."""
+
+    def __init__(self, key: str, dtype, shape):
+        self.key = key
+        self.dtype = np.dtype(dtype)
+        self.shape = tuple(shape)
+        self.max_bytes = header_size(len(shape)) + int(np.prod(shape, dtype=np.int64)) * self.dtype.itemsize
+        self.q: queue.SimpleQueue = queue.SimpleQueue()
+        self.dropped = 0
+        self.received = 0
+
+    def callback(self, sample) -> None:
+        self.q.put(sample.payload.to_bytes())
+
+    def _drop(self, why: str) -> None:
+        self.dropped += 1
+        if self.dropped == 1:  # said once; the count goes to the manifest (a flood must not flood the log)
+            log.warning("%s: dropping malformed messages (first: %s)", self.key, why)
+
+    def parse(self, payload: bytes):
+        if len(payload) > self.max_bytes:
+            self._drop(f"oversized, {len(payload)} bytes")
+            return None
+        try:
+            msg = decode(payload, self.dtype, self.shape)
+        except ValueError as e:
+            self._drop(str(e))
+            return None
+        self.received += 1
+        return msg
+
+
+class Fabric:
+    """One node's Zenoh session: publishers, inboxes, liveliness of the peers, and
+    the progress messages (step done, or how the node ended) of every node."""
+
+    def __init__(self, session, prefix: str, node: str, peers: list[str]):
+        self.session = session
+        self.prefix = prefix          # neurosim/<network>/<run>
+        self.node = node
+        self.peers = list(peers)
+        self.alive: set[str] = set()
+        self.gone: dict[str, str] = {}
+        self.progress: dict[str, int] = {p: -1 for p in peers}
+        self.ended: dict[str, dict] = {}
+        self.cond = threading.Condition()
+        self._decls = []
+        self.publishers: dict[str, object] = {}
+
+    # ------------------------------------------------------------- keys
+    def data_key(self, group: str, output: str) -> str:
+        return f"{self.prefix}/{group}/{output}"
+
+    def node_key(self, node: str, what: str) -> str:
+        return f"{self.prefix}/_node/{node}/{what}"
+
+    # ------------------------------------------------------------ start
+    def start(self, duplicate_check: bool = True) -> None:
+        lv = self.session.liveliness()
+        if duplicate_check:
+            replies = list(lv.get(self.node_key(self.node, "alive"), timeout=1.0))
+            if any(getattr(r, "ok", None) is not None for r in replies):
+                raise TransportError(f"node '{self.node}' is already running in {self.prefix} "
+                                     f"(a node name can be used once per run)")
+        self._decls.append(lv.declare_token(self.node_key(self.node, "alive")))
+        self._decls.append(lv.declare_subscriber(f"{self.prefix}/_node/*/alive", history=True,
+                                                 handler=self._on_alive))
+        self._decls.append(self.session.declare_subscriber(f"{self.prefix}/_node/*/progress",
+                                                           self._on_progress))
+        self.progress_pub = self.session.declare_publisher(self.node_key(self.node, "progress"))
+        self._decls.append(self.progress_pub)
+
+    def _peer_of(self, key) -> str:
+        parts = str(key).split("/")
+        return parts[-2]
+
+    def _on_alive(self, sample) -> None:
+        import zenoh
+        peer = self._peer_of(sample.key_expr)
+        with self.cond:
+            if sample.kind == zenoh.SampleKind.PUT:
+                self.alive.add(peer)
+            else:
+                self.alive.discard(peer)
+                if peer in self.peers and peer not in self.ended:
+                    self.gone[peer] = "its liveliness token disappeared (the process died or lost the network)"
+            self.cond.notify_all()
+
+    def _on_progress(self, sample) -> None:
+        peer = self._peer_of(sample.key_expr)
+        try:
+            msg = json.loads(sample.payload.to_bytes()[:4096])
+            step = int(msg["step"])
+        except (ValueError, KeyError, TypeError):
+            log.warning("dropped a malformed progress message from %s", peer)
+            return
+        with self.cond:
+            if peer in self.progress:
+                self.progress[peer] = max(self.progress[peer], step)
+            if msg.get("end"):
+                self.ended[peer] = msg
+            self.cond.notify_all()
+
+    def wait_for_peers(self, timeout: float) -> None:
+        deadline = time.monotonic() + timeout
+        with self.cond:
+            while not set(self.peers) <= self.alive:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    missing = sorted(set(self.peers) - self.alive)
+                    raise TransportError(f"node '{self.node}': peer node(s) {', '.join(missing)} never came "
+                                         f"(waited {timeout:g} s on {self.prefix})")
+                self.cond.wait(min(left, 0.2))
+
+    # ---------------------------------------------------------- traffic
+    def publisher(self, group: str, output: str):
+        key = self.data_key(group, output)
+        if key not in self.publishers:
+            self.publishers[key] = self.session.declare_publisher(key)
+            self._decls.append(self.publishers[key])
+        return self.publishers[key]
+
+    def inbox(self, group: str, output: str, dtype, shape) -> Inbox:
+        box = Inbox(self.data_key(group, output), dtype, shape)
+        self._decls.append(self.session.declare_subscriber(box.key, box.callback))
+        return box
+
+    def report(self, step: int, **extra) -> None:
+        self.progress_pub.put(json.dumps({"step": step, **extra}).encode())
+
+    def check_peer(self, node: str, step: int) -> None:
+        """Raise if ``node`` is gone or ended in error (called while waiting)."""
+        if node in self.gone:
+            raise TransportError(f"node '{node}' is gone at step {step}: {self.gone[node]}")
+        end = self.ended.get(node)
+        if end is not None and end.get("error"):
+            raise TransportError(f"node '{node}' stopped at step {end['step']}: {end['error']}")
+
+    def close(self) -> None:
+        for d in reversed(self._decls):
+            try:
+                d.undeclare()
+            except Exception:  # already gone with the session
+                pass
+        self._decls.clear()
+
+
+@contextmanager
+def open_session(conf):
+    """A Zenoh session opened after the process started and always closed."""
+    import zenoh
+    try:
+        session = zenoh.open(conf)
+    except Exception as e:
+        raise TransportError(f"cannot open a Zenoh session: {e}") from None
+    try:
+        yield session
+    finally:
+        session.close()
+
+

@@ -1,0 +1,243 @@
+"""A network split over nodes (OS processes on loopback) gives the same
+recordings and saved state as one process, bit for bit; faults stop the others
+within a bounded time with a message naming the node and the step; nothing hangs.
+
+Synchronisation is on step numbers (the nodes' progress messages, read from a
+Zenoh session of the test), never on sleeps. Every wait is bounded."""
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from neurosim import checkpoint, session
+from neurosim.distributed import free_ports, launch
+from neurosim.spec import load_spec
+from neurosim.transport import Encoder, open_session, zenoh_config
+
+ROOT = Path(__file__).resolve().parents[2]
+DEMO = ROOT / "networks" / "demo.yaml"
+STEPS = 150
+
+NETS = {
+    "two": "sensor: [points]\n  brain: [protos, winner, trace]\n",
+    "three": "sensor: [points]\n  cortex: [protos]\n  motor: [winner, trace]\n",
+}
+
+
+def split_file(tmp_path, name):
+    p = tmp_path / f"demo_{name}.yaml"
+    p.write_text(f"include: {DEMO}\nnetwork: demo_{name}\nplacement:\n  {NETS[name]}")
+    return p
+
+
+def digest(run_dir: Path, keys) -> dict:
+    return {k: hashlib.sha256(np.load(run_dir / f"{k}.npy", allow_pickle=False).tobytes()).hexdigest() for k in keys}
+
+
+def state_arrays(dirs) -> dict:
+    out = {}
+    for d in dirs:
+        arrays, _ = checkpoint.read(d)
+        out.update(arrays)
+    return out
+
+
+@pytest.fixture(scope="module")
+def single(tmp_path_factory):
+    d = tmp_path_factory.mktemp("single")
+    res = session.run(load_spec(DEMO), steps=STEPS, seed=4, out_dir=d / "run", save_state=d / "state")
+    return d, list(res.manifest["recordings"])
+
+
+@pytest.mark.parametrize("split", ["two", "three"])
+def test_split_is_bit_identical(tmp_path, single, split):
+    ref_dir, keys = single
+    net = split_file(tmp_path, split)
+    out = tmp_path / "run"
+    summary = launch(net, load_spec(net), steps=STEPS, seed=4, out_dir=out, save_state=tmp_path / "state")
+    assert all(n["stopped"] == "completed" and n["steps"] == STEPS for n in summary["nodes"].values())
+    assert digest(out, keys) == digest(ref_dir / "run", keys)
+    ref = state_arrays([ref_dir / "state"])
+    got = state_arrays(sorted((tmp_path / "state").iterdir()))
+    assert ref.keys() == got.keys()
+    for k in ref:
+        assert np.array_equal(ref[k], got[k]), k
+
+
+def _node_cmd(net, node, ports, i, run_id, *extra, fixtures=False):
+    cmd = ["node", str(net), "--node", node, "--run", run_id, "--listen", f"tcp/127.0.0.1:{ports[i]}",
+           "--no-progress", "--timeout", "3", "--wait-peers", "20"]
+    for j, p in enumerate(ports):
+        if j != i:
+            cmd += ["--connect", f"tcp/127.0.0.1:{p}"]
+    cmd += list(extra)
+    pre = "import tests.engine.fixtures;" if fixtures else ""
+    return [sys.executable, "-c", f"{pre}import sys; from neurosim.cli import main; sys.exit(main(sys.argv[1:]))", *cmd]
+
+
+def _spawn(cmd):
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+                            start_new_session=True)
+
+
+class Progress:
+    """Listens to the nodes' progress messages: the test's clock is their step."""
+
+    def __init__(self, ports, prefix):
+        self.steps = {}
+        self.cond = threading.Condition()
+        self.ctx = open_session(zenoh_config(connect=[f"tcp/127.0.0.1:{p}" for p in ports]))
+        self.session = self.ctx.__enter__()
+        self.sub = self.session.declare_subscriber(f"{prefix}/_node/*/progress", self._on)
+
+    def _on(self, sample):
+        node = str(sample.key_expr).split("/")[-2]
+        msg = json.loads(sample.payload.to_bytes())
+        with self.cond:
+            self.steps[node] = max(self.steps.get(node, -1), msg["step"])
+            self.cond.notify_all()
+
+    def wait_step(self, node, step, timeout=60):
+        deadline = time.monotonic() + timeout
+        with self.cond:
+            while self.steps.get(node, -1) < step:
+                left = deadline - time.monotonic()
+                assert left > 0, f"node {node} did not reach step {step} (at {self.steps.get(node)})"
+                self.cond.wait(left)
+
+    def close(self):
+        self.sub.undeclare()
+        self.ctx.__exit__(None, None, None)
+
+
+def test_kill_9_stops_the_peer_with_a_message(tmp_path):
+    net = split_file(tmp_path, "two")
+    ports = free_ports(2)
+    run_id = f"kill{os.getpid()}"
+    sensor = _spawn(_node_cmd(net, "sensor", ports, 0, run_id, "--steps", "100000000"))
+    brain = _spawn(_node_cmd(net, "brain", ports, 1, run_id, "--steps", "100000000",
+                             "--save-state", str(tmp_path / "brain_state")))
+    prog = Progress(ports, f"neurosim/demo_two/{run_id}")
+    try:
+        prog.wait_step("brain", 30)
+        os.kill(sensor.pid, signal.SIGKILL)
+        t0 = time.monotonic()
+        out, err = brain.communicate(timeout=30)
+        took = time.monotonic() - t0
+    finally:
+        prog.close()
+        for p in (sensor, brain):
+            p.kill()
+    assert brain.returncode == 1, err
+    assert "node 'sensor'" in err and "at step" in err or "for step" in err, err
+    assert "Traceback" not in err
+    assert took < 10
+    assert (tmp_path / "brain_state" / "manifest.json").exists()  # --save-state honoured on a fault
+
+
+def test_peer_that_never_comes(tmp_path):
+    net = split_file(tmp_path, "two")
+    ports = free_ports(2)
+    cmd = _node_cmd(net, "brain", ports, 1, f"lonely{os.getpid()}", "--steps", "10")
+    cmd[cmd.index("--wait-peers") + 1] = "2"
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert r.returncode == 1
+    assert "peer node(s) sensor never came" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_group_raising_in_a_remote_node(tmp_path):
+    net = tmp_path / "bad.yaml"
+    net.write_text("""
+network: bad
+groups:
+  src: {type: basic.noise, size: 8}
+  bad: {type: test.raises, params: {at: 7}}
+  sink: {type: basic.leaky, size: 4}
+links:
+  - {from: src, to: bad}
+  - {from: bad, to: sink, type: one_to_one}
+placement:
+  a: [src, sink]
+  b: [bad]
+""")
+    ports = free_ports(2)
+    run_id = f"raise{os.getpid()}"
+    pa = _spawn(_node_cmd(net, "a", ports, 0, run_id, "--steps", "50", fixtures=True))
+    pb = _spawn(_node_cmd(net, "b", ports, 1, run_id, "--steps", "50", fixtures=True))
+    try:
+        _, err_b = pb.communicate(timeout=60)
+        _, err_a = pa.communicate(timeout=60)
+    finally:
+        pa.kill()
+        pb.kill()
+    assert pb.returncode == 1 and "group 'bad' (test.raises) failed at step 7" in err_b
+    assert pa.returncode == 1 and "node 'b' stopped at step 7" in err_a, err_a
+
+
+def test_duplicate_node_name_refused(tmp_path):
+    net = split_file(tmp_path, "two")
+    ports = free_ports(3)
+    run_id = f"dup{os.getpid()}"
+    first = _spawn(_node_cmd(net, "brain", ports[:2], 1, run_id, "--steps", "10"))
+    prog = Progress(ports[:2], f"neurosim/demo_two/{run_id}")
+    try:
+        # the first brain is up when its liveliness is visible: wait for its token
+        lv = prog.session.liveliness()
+        deadline = time.monotonic() + 30
+        while not list(lv.get(f"neurosim/demo_two/{run_id}/_node/brain/alive", timeout=1.0)):
+            assert time.monotonic() < deadline, "first node never declared itself"
+        cmd = _node_cmd(net, "brain", [ports[0], ports[2]], 1, run_id, "--steps", "10")
+        cmd += ["--connect", f"tcp/127.0.0.1:{ports[1]}"]
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=60, cwd=ROOT)
+    finally:
+        prog.close()
+        first.kill()
+    assert r.returncode == 1 and "node 'brain' is already running" in r.stderr, r.stderr
+
+
+def test_malformed_and_foreign_messages_are_dropped(tmp_path, single):
+    ref_dir, keys = single
+    net = split_file(tmp_path, "two")
+    ports = free_ports(3)  # the third is the jammer's: the nodes connect to it too
+    run_id = f"jam{os.getpid()}"
+    out = tmp_path / "run"
+    stop = threading.Event()
+    with open_session(zenoh_config(listen=[f"tcp/127.0.0.1:{ports[2]}"])) as s:
+        bad = s.declare_publisher(f"neurosim/demo_two/{run_id}/points/out")
+        other_run = s.declare_publisher(f"neurosim/demo_two/other{run_id}/points/out")
+        good = bytes(Encoder(np.zeros(8, np.float32)).encode(0))
+
+        def jam():
+            for k in range(20000):  # bounded
+                if stop.is_set():
+                    return
+                bad.put(b"garbage" * (k % 5))
+                bad.put(good[:-4])                 # truncated
+                bad.put(good + b"x" * 100)         # oversized
+                other_run.put(good)                # another run on the same fabric
+                stop.wait(0.0005)
+
+        t = threading.Thread(target=jam)
+        t.start()
+        procs = [_spawn(_node_cmd(net, n, ports[:2], i, run_id, "--steps", str(STEPS), "--seed", "4",
+                                  "--out", str(out), "--connect", f"tcp/127.0.0.1:{ports[2]}"))
+                 for i, n in enumerate(("sensor", "brain"))]
+        try:
+            codes = [p.wait(timeout=120) for p in procs]
+        finally:
+            stop.set()
+            t.join()
+            for p in procs:
+                p.kill()
+    assert codes == [0, 0], [p.stderr.read() for p in procs]
+    assert digest(out, keys) == digest(ref_dir / "run", keys)
+    m = json.loads((out / "manifest-brain.json").read_text())
+    assert m["dropped_messages"] > 0
