@@ -17,7 +17,7 @@ from .errors import NeurosimError, SpecError
 from .yamlio import parse_scalar
 
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_NETWORK = "demo.yaml"
+DEFAULT_NETWORK = "world_views.yaml"
 
 
 def default_network() -> Path:

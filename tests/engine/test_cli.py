@@ -31,6 +31,15 @@ def test_run_writes_manifest_and_recordings(tmp_path, capsys):
     assert "winner.out" in m["recordings"]
 
 
+def test_default_network_runs_on_the_synthetic_world(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "--steps", "12", "--out", str(out), "--no-progress"]) == 0
+    m = json.loads((out / "manifest.json").read_text())
+    assert m["network"] == "world_views" and m["steps"] == 12
+    recruited = np.load(out / "views.recruited.npy")
+    assert 1 <= recruited.sum() <= 12  # view cells recruited one-shot as the robot moves
+
+
 def test_run_save_and_resume(tmp_path):
     ck = tmp_path / "ck"
     assert main(["run", DEMO, "--steps", "30", "--out", str(tmp_path / "a"), "--no-progress",
