@@ -1,0 +1,49 @@
+"""Metrics on hand-computed cases."""
+import numpy as np
+import pytest
+
+from neurosim import eval as ev
+
+
+def test_best_match_pr_hand_case():
+    S = np.array([[0.9, 0.1, 0.0],     # best 0, correct
+                  [0.2, 0.3, 0.8],     # best 2, wrong (truth 1)
+                  [0.0, 0.1, 0.6]])    # best 2, correct
+    G = np.eye(3, dtype=bool)
+    p, r, t = ev.precision_recall_best_match(S, G)
+    assert list(t) == [0.9, 0.8, 0.6]
+    np.testing.assert_allclose(p, [1.0, 0.5, 2 / 3])
+    np.testing.assert_allclose(r, [1 / 3, 1 / 3, 2 / 3])
+    assert ev.auc(p, r) == pytest.approx(1 / 3 * 1.0 + 0 + 1 / 3 * 2 / 3)
+    assert ev.max_f1(p, r) == pytest.approx(2 / 3)
+    assert ev.recall_at_precision(p, r, 1.0) == pytest.approx(1 / 3)
+    assert ev.recall_at_k(S, G, 1) == pytest.approx(2 / 3)
+    assert ev.recall_at_k(S, G, 2) == pytest.approx(1.0)
+
+
+def test_all_pairs_and_confusion():
+    S = np.array([[0.9, 0.2], [0.4, 0.7]])
+    G = np.array([[True, False], [False, True]])
+    p, r, _ = ev.precision_recall_all_pairs(S, G)
+    np.testing.assert_allclose(p, [1, 1, 2 / 3, 0.5])
+    np.testing.assert_allclose(r, [0.5, 1, 1, 1])
+    c = ev.confusion_at(S, G, 0.5)
+    assert (c["tp"], c["fp"], c["fn"], c["tn"]) == (2, 0, 0, 2) and c["f1"] == 1.0
+
+
+def test_ground_truths():
+    G = ev.frame_ground_truth(4, 4, tolerance=1)
+    assert G[0, 1] and not G[0, 2]
+    pos = np.array([[0, 0], [1, 0], [5, 0], [0.5, 0]])
+    M = ev.metric_ground_truth(pos, pos, radius=1.0, min_separation=2)
+    assert M[0, 3] and not M[0, 1] and not M[0, 2]
+
+
+def test_trajectory_error_is_rotation_invariant():
+    t = np.linspace(0, 2 * np.pi, 50)
+    ref = np.c_[np.cos(t), np.sin(t)] * 10
+    a = 0.7
+    R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    est = ref @ R.T + [3, -2]
+    assert ev.trajectory_error(est, ref)["rmse"] < 1e-9
+    assert ev.trajectory_error(est, ref, align=False)["rmse"] > 1
