@@ -1,0 +1,1 @@
+"""Motor groups: PerAc place–action association, homing."""

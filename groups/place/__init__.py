@@ -1,0 +1,1 @@
+"""Place cells: Pr, Ph, PrPh, EC-DG and their context / bag-of-words variants."""

@@ -1,0 +1,1 @@
+"""RatSLAM: local view cells, pose-cell attractor, experience map (OpenRatSLAM lineage)."""
