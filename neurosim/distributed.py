@@ -363,8 +363,10 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
                 result["run_s"] = round(time.perf_counter() - t0, 4)
                 result["steps_per_s"] = round(result["steps"] / result["run_s"], 2) if result["run_s"] else None
                 result["recordings"] = recorder.close() if recorder is not None else {}
+                result["received_messages"] = sum(b.received for gen in _receives(net) for _o, b, _a in gen.boxes)
                 result["dropped_messages"] = sum(b.dropped for gen in _receives(net) for _o, b, _a in gen.boxes)
                 result["timings_us"] = net.timings()
+                result["wait_us"] = {t.name: round(t.mean_us, 2) for t in _receives(net)}
                 runner.linger()
                 runner.close()
             finally:
@@ -422,7 +424,7 @@ def launch(network_file: Path, spec: NetworkSpec, *, steps: int | None, out_dir:
                "--run", run_id, "--listen", f"tcp/127.0.0.1:{ports[i]}", "--mode", mode,
                "--timeout", str(timeout), "--seed", str(seed), "--out", str(out_dir), "--no-progress"]
         for j, other in enumerate(nodes):
-            if j != i:
+            if j < i:  # each pair connected once: the later node connects to the earlier
                 cmd += ["--connect", f"tcp/127.0.0.1:{ports[j]}"]
         if steps is not None:
             cmd += ["--steps", str(steps)]

@@ -172,7 +172,7 @@ class Fabric:
                                                  handler=self._on_alive))
         self._decls.append(self.session.declare_subscriber(f"{self.prefix}/_node/*/progress",
                                                            self._on_progress))
-        self.progress_pub = self.session.declare_publisher(self.node_key(self.node, "progress"))
+        self.progress_pub = self.session.declare_publisher(self.node_key(self.node, "progress"), express=True)
         self._decls.append(self.progress_pub)
 
     def _peer_of(self, key) -> str:
@@ -221,7 +221,8 @@ class Fabric:
     def publisher(self, group: str, output: str):
         key = self.data_key(group, output)
         if key not in self.publishers:
-            self.publishers[key] = self.session.declare_publisher(key)
+            # express: no batching delay (latency matters more than throughput here)
+            self.publishers[key] = self.session.declare_publisher(key, express=True)
             self._decls.append(self.publishers[key])
         return self.publishers[key]
 
