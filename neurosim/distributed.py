@@ -212,6 +212,10 @@ class _NodeRunner:
 
     # -------------------------------------------------------------- waiting
     def wait_message(self, box, array, step, it, peer):
+        early = box.stash.pop((step, it), None)
+        if early is not None:
+            np.copyto(array, early)
+            return
         deadline = time.monotonic() + self.timeout
         while True:
             try:
@@ -226,10 +230,14 @@ class _NodeRunner:
                 if (s, i) == (step, it):
                     np.copyto(array, data)
                     return
-                if (s, i) < (step, it):
-                    continue  # a stale duplicate: ignore
-                raise TransportError(f"{box.key}: got step {s}.{i} while waiting for {step}.{it} "
-                                     f"(a message was lost)")
+                if (s, i) > (step, it):
+                    # arrived before ours (routes can change while the peers connect):
+                    # keep it for its step, boundedly
+                    if len(box.stash) >= 4 * self.window + 64:
+                        raise TransportError(f"{box.key}: step {step}.{it} never came while "
+                                             f"{len(box.stash)} later ones did (a message was lost)")
+                    box.stash[(s, i)] = data.copy()
+                continue  # (s, i) < (step, it): a stale duplicate
             self.fabric.check_peer(peer, step)
             end = self.fabric.ended.get(peer)
             if end is not None and not end.get("error") and step >= int(end["step"]) and box.q.empty():
@@ -424,7 +432,7 @@ def launch(network_file: Path, spec: NetworkSpec, *, steps: int | None, out_dir:
                "--run", run_id, "--listen", f"tcp/127.0.0.1:{ports[i]}", "--mode", mode,
                "--timeout", str(timeout), "--seed", str(seed), "--out", str(out_dir), "--no-progress"]
         for j, other in enumerate(nodes):
-            if j < i:  # each pair connected once: the later node connects to the earlier
+            if j != i:  # a full mesh of explicit endpoints
                 cmd += ["--connect", f"tcp/127.0.0.1:{ports[j]}"]
         if steps is not None:
             cmd += ["--steps", str(steps)]

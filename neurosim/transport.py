@@ -113,6 +113,7 @@ class Inbox:
         self.q: queue.SimpleQueue = queue.SimpleQueue()
         self.dropped = 0
         self.received = 0
+        self.stash: dict[tuple[int, int], np.ndarray] = {}  # messages that came early
 
     def callback(self, sample) -> None:
         self.q.put(sample.payload.to_bytes())
@@ -172,7 +173,9 @@ class Fabric:
                                                  handler=self._on_alive))
         self._decls.append(self.session.declare_subscriber(f"{self.prefix}/_node/*/progress",
                                                            self._on_progress))
-        self.progress_pub = self.session.declare_publisher(self.node_key(self.node, "progress"), express=True)
+        import zenoh
+        self.progress_pub = self.session.declare_publisher(
+            self.node_key(self.node, "progress"), congestion_control=zenoh.CongestionControl.BLOCK, express=True)
         self._decls.append(self.progress_pub)
 
     def _peer_of(self, key) -> str:
@@ -221,8 +224,11 @@ class Fabric:
     def publisher(self, group: str, output: str):
         key = self.data_key(group, output)
         if key not in self.publishers:
-            # express: no batching delay (latency matters more than throughput here)
-            self.publishers[key] = self.session.declare_publisher(key, express=True)
+            import zenoh
+            # BLOCK: a full queue waits instead of dropping (Zenoh's default for put is
+            # DROP, which would lose steps of a synchronous run); express: no batching delay
+            self.publishers[key] = self.session.declare_publisher(
+                key, congestion_control=zenoh.CongestionControl.BLOCK, express=True)
             self._decls.append(self.publishers[key])
         return self.publishers[key]
 
