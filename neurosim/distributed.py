@@ -356,6 +356,8 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
                             recorder.record(net.step_count - 1)
                         fabric.report(net.step_count)
                         result["steps"] += 1
+                        if result["steps"] == 1:
+                            t1 = time.perf_counter()  # after the first step (numba compilation, peers' first)
                         if bar is not None:
                             bar.update(1)
                     else:
@@ -370,6 +372,8 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
                 fabric.report(net.step_count, end=result["stopped"], error=result["error"], node=opts.node)
                 result["run_s"] = round(time.perf_counter() - t0, 4)
                 result["steps_per_s"] = round(result["steps"] / result["run_s"], 2) if result["run_s"] else None
+                if result["steps"] > 1:
+                    result["steady_steps_per_s"] = round((result["steps"] - 1) / (time.perf_counter() - t1), 2)
                 result["recordings"] = recorder.close() if recorder is not None else {}
                 result["received_messages"] = sum(b.received for gen in _receives(net) for _o, b, _a in gen.boxes)
                 result["dropped_messages"] = sum(b.dropped for gen in _receives(net) for _o, b, _a in gen.boxes)
@@ -473,7 +477,8 @@ def launch(network_file: Path, spec: NetworkSpec, *, steps: int | None, out_dir:
             manifests[node] = json.loads(m.read_text())
     summary = {"network": spec.name, "network_hash": spec.hash, "run_id": run_id, "mode": mode, "seed": seed,
                "nodes": {n: {"exit_code": codes[n], **{k: manifests.get(n, {}).get(k) for k in
-                                                       ("groups", "steps", "stopped", "error", "steps_per_s")}}
+                                                       ("groups", "steps", "stopped", "error", "steps_per_s",
+                                                        "steady_steps_per_s", "wait_us")}}
                          for n in nodes},
                "recordings": {k: v for m in manifests.values() for k, v in m.get("recordings", {}).items()},
                "timings_us": {k: v for m in manifests.values() for k, v in m.get("timings_us", {}).items()

@@ -26,7 +26,16 @@ if str(ROOT) not in sys.path:
 
 from neurosim.distributed import free_ports, launch  # noqa: E402
 from neurosim.spec import load_spec  # noqa: E402
-from neurosim import session  # noqa: E402
+from neurosim.network import build  # noqa: E402
+
+
+def _single_rate(spec, steps: int) -> float:
+    """Steps/s of the same network in one process, after a warm-up."""
+    with build(spec) as net:
+        net.run(20)
+        t0 = time.perf_counter()
+        net.run(steps)
+        return steps / (time.perf_counter() - t0)
 
 ECHO = r"""
 import sys, zenoh, threading
@@ -108,7 +117,7 @@ placement:
 
 
 def _steps_per_s(manifest_nodes, node):
-    return manifest_nodes[node]["steps_per_s"]
+    return manifest_nodes[node]["steady_steps_per_s"]  # after the first step (compilation)
 
 
 def hop(quick: bool) -> dict:
@@ -119,7 +128,7 @@ def hop(quick: bool) -> dict:
         f = d / f"hop{size}.yaml"
         f.write_text(HOP.replace("SIZE", str(size)))
         spec = load_spec(f)
-        single = session.run(spec, steps=steps).manifest["steps_per_s"]
+        single = _single_rate(spec, steps)
         res = launch(f, spec, steps=steps, out_dir=d / f"run{size}")
         two = _steps_per_s(res["nodes"], "a")
         out[f"hop_oneway_us_{key}"] = round((1e6 / two - 1e6 / single) / 2, 2)
@@ -141,9 +150,10 @@ def split20(quick: bool) -> dict:
     f.write_text("\n".join(lines + links + place) + "\n")
     steps = 2000 if quick else 10000
     spec = load_spec(f)
-    single = session.run(spec, steps=steps).manifest["steps_per_s"]
+    single = round(_single_rate(spec, steps), 1)
     res = launch(f, spec, steps=steps, out_dir=d / "run")
-    return {"split20_hz": min(n["steps_per_s"] for n in res["nodes"].values()), "split20_single_process_hz": single}
+    return {"split20_hz": min(n["steady_steps_per_s"] for n in res["nodes"].values()),
+            "split20_single_process_hz": single}
 
 
 def run(quick: bool = False) -> dict:
