@@ -170,6 +170,52 @@ def cmd_launch(args):
     return 0
 
 
+def _prefix(spec, run):
+    return f"neurosim/{spec.name}/{run}"
+
+
+def _node_for(spec, group, node):
+    from .distributed import node_of
+    where = node_of(spec)
+    if node:
+        return node
+    if group not in where:
+        from .errors import did_you_mean
+        raise SpecError(f"no group '{group}' in {spec.source}{did_you_mean(group, where)}")
+    return where[group]
+
+
+def cmd_ctl(args):
+    from .control import request
+    spec = _load(args)
+    params = ""
+    if args.command_name == "param":
+        target, _, value = (args.arg or "").partition("=")
+        group, _, name = target.partition(".")
+        params = f"group={group}&name={name}" + (f"&value={value}" if value else "")
+        node = _node_for(spec, group, args.node)
+    else:
+        if not args.node:
+            raise SpecError("--node NAME is required for this command")
+        node = args.node
+        if args.command_name == "save" and args.arg:
+            params = f"dir={args.arg}"
+    reply = request(_prefix(spec, args.run), node, args.command_name, params, args.connect or [],
+                    args.zenoh_config, args.timeout)
+    print(json.dumps(reply, indent=1))
+    return 0
+
+
+def cmd_watch(args):
+    from .control import watch
+    spec = _load(args)
+    group = args.output.partition(".")[0]
+    node = _node_for(spec, group, args.node)
+    watch(_prefix(spec, args.run), node, args.output, args.connect or [], args.zenoh_config,
+          count=args.count, timeout=args.timeout)
+    return 0
+
+
 def _net_args(p, network_optional=True):
     p.add_argument("network", nargs="?" if network_optional else None,
                    help=f"the network YAML file (default: networks/{DEFAULT_NETWORK})")
@@ -257,6 +303,28 @@ def make_parser() -> argparse.ArgumentParser:
     _net_args(p, network_optional=False)
     dist_args(p)
     p.set_defaults(func=cmd_launch)
+
+    def fabric_args(p):
+        p.add_argument("--run", default="main", help="run id of the nodes (default main)")
+        p.add_argument("--node", help="the node (default: the one that runs the group)")
+        p.add_argument("--connect", action="append", metavar="ENDPOINT", help="a node's endpoint; repeatable")
+        p.add_argument("--zenoh-config", metavar="FILE")
+        p.add_argument("--timeout", type=float, default=10.0)
+
+    p = sub.add_parser("ctl", help="control a running node: status, stop, save [DIR], param G.P[=V]")
+    _net_args(p, network_optional=False)
+    p.add_argument("command_name", choices=("status", "stop", "save", "param"), metavar="COMMAND",
+                   help="status | stop | save [DIR] | param GROUP.PARAM[=VALUE]")
+    p.add_argument("arg", nargs="?", help="DIR for save; GROUP.PARAM[=VALUE] for param")
+    fabric_args(p)
+    p.set_defaults(func=cmd_ctl)
+
+    p = sub.add_parser("watch", help="print a running group's output live, from another process")
+    _net_args(p, network_optional=False)
+    p.add_argument("output", metavar="GROUP[.OUTPUT]")
+    fabric_args(p)
+    p.add_argument("--count", type=int, help="stop after this many steps")
+    p.set_defaults(func=cmd_watch)
 
     # Commands contributed by packages (e.g. `neurosim world` from groups.io.world).
     for ep in entry_points(group="neurosim.commands"):

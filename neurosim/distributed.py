@@ -39,16 +39,20 @@ from .spec import NetworkSpec
 from .transport import Encoder, Fabric, open_session, zenoh_config
 
 
+def placement_of(spec: NetworkSpec) -> dict[str, tuple[str, ...]]:
+    """The network's placement; without one, the whole network is one node ``main``
+    (so that a single process can be watched and controlled too)."""
+    return spec.placement or {"main": tuple(spec.groups)}
+
+
 def node_of(spec: NetworkSpec) -> dict[str, str]:
-    if not spec.placement:
-        raise SpecError(f"{spec.source}: the network has no placement: section (which node runs which groups)")
-    return {g: n for n, groups in spec.placement.items() for g in groups}
+    return {g: n for n, groups in placement_of(spec).items() for g in groups}
 
 
 def exchanges(net: Network) -> dict[str, set[tuple[str, str]]]:
     """For every node, the (group, output) pairs it must receive from other nodes."""
     where = node_of(net.spec)
-    need: dict[str, set[tuple[str, str]]] = {n: set() for n in net.spec.placement}
+    need: dict[str, set[tuple[str, str]]] = {n: set() for n in placement_of(net.spec)}
 
     def want(node, group, output):
         if where[group] != node:
@@ -306,14 +310,15 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
              out_dir: Path | None = None, save_state: Path | None = None, load_state: Path | None = None,
              threads: int = 1, progress: bool = False) -> dict:
     where = node_of(spec)
-    if opts.node not in spec.placement:
+    placement = placement_of(spec)
+    if opts.node not in placement:
         from .errors import did_you_mean
-        raise SpecError(f"{spec.source}: no node '{opts.node}' in placement{did_you_mean(opts.node, spec.placement)}"
-                        f" (nodes: {', '.join(spec.placement)})")
+        raise SpecError(f"{spec.source}: no node '{opts.node}' in placement{did_you_mean(opts.node, placement)}"
+                        f" (nodes: {', '.join(placement)})")
     if opts.mode not in ("sync", "async"):
         raise SpecError(f"--mode {opts.mode}: expected sync or async")
     local = {g for g, n in where.items() if n == opts.node}
-    peers = [n for n in spec.placement if n != opts.node]
+    peers = [n for n in placement if n != opts.node]
     net = build(spec, seed=seed, threads=threads)
     stop = {"flag": False}
     old = {s: signal.signal(s, lambda *a: stop.update(flag=True)) for s in (signal.SIGINT, signal.SIGTERM)}
@@ -327,6 +332,8 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
             fabric = Fabric(session, prefix, opts.node, peers)
             try:
                 runner = _NodeRunner(net, fabric, opts, out_dir)
+                from .control import ControlServer
+                control = ControlServer(session, prefix, opts.node, net, local, save_state)
                 fabric.start()
                 fabric.wait_for_peers(opts.wait_peers)
                 if steps is None:
@@ -343,8 +350,9 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
                     bar = tqdm(total=steps, unit="step", leave=False, desc=opts.node)
                 try:
                     for _ in range(steps):
-                        if stop["flag"]:
-                            result["stopped"] = "signal"
+                        control.serve()
+                        if stop["flag"] or control.stop_requested:
+                            result["stopped"] = "signal" if stop["flag"] else "stopped by request"
                             break
                         runner.wait_consumers(net.step_count)
                         try:
@@ -379,8 +387,10 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
                 result["dropped_messages"] = sum(b.dropped for gen in _receives(net) for _o, b, _a in gen.boxes)
                 result["timings_us"] = net.timings()
                 result["wait_us"] = {t.name: round(t.mean_us, 2) for t in _receives(net)}
+                control.serve()
                 runner.linger()
                 runner.close()
+                control.close()
             finally:
                 fabric.close()
         if save_state is not None:
@@ -426,7 +436,9 @@ def launch(network_file: Path, spec: NetworkSpec, *, steps: int | None, out_dir:
            extra: list[str] | None = None) -> dict:
     """Start one OS process per node on this machine (loopback, a full mesh of
     explicit endpoints), wait for all, gather their results in ``out_dir``."""
-    nodes = list(node_of(spec) and spec.placement)
+    if not spec.placement:
+        raise SpecError(f"{spec.source}: the network has no placement: section (which node runs which groups)")
+    nodes = list(spec.placement)
     ports = free_ports(len(nodes))
     run_id = f"r{os.getpid()}x{time.time_ns() % 10**9}"
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -241,3 +241,36 @@ def test_malformed_and_foreign_messages_are_dropped(tmp_path, single):
     assert digest(out, keys) == digest(ref_dir / "run", keys)
     m = json.loads((out / "manifest-brain.json").read_text())
     assert m["dropped_messages"] > 0
+
+
+def test_control_and_watch_a_running_node(tmp_path):
+    from neurosim.control import request, watch
+    from neurosim import TransportError
+
+    ports = free_ports(1)
+    run_id = f"ctl{os.getpid()}"
+    node = _spawn([sys.executable, "-m", "neurosim.cli", "node", str(DEMO), "--node", "main", "--run", run_id,
+                   "--listen", f"tcp/127.0.0.1:{ports[0]}", "--steps", "100000000", "--no-progress",
+                   "--save-state", str(tmp_path / "state")])
+    prefix = f"neurosim/demo/{run_id}"
+    ep = [f"tcp/127.0.0.1:{ports[0]}"]
+    prog = Progress(ports, prefix)
+    try:
+        prog.wait_step("main", 20)
+        st = request(prefix, "main", "status", connect=ep)
+        assert st["node"] == "main" and st["step"] >= 20 and "protos" in st["timings_us"]
+        seen = []
+        assert watch(prefix, "main", "protos.out", connect=ep, count=3, on_array=lambda s, a: seen.append((s, a.shape))) == 3
+        assert [shape for _, shape in seen] == [(64,)] * 3 and seen[1][0] == seen[0][0] + 1
+        assert request(prefix, "main", "param", "group=protos&name=vigilance&value=0.5", connect=ep)["value"] == 0.5
+        with pytest.raises(TransportError, match="cannot be changed while the network runs"):
+            request(prefix, "main", "param", "group=winner&name=threshold&value=1", connect=ep)
+        saved = request(prefix, "main", "save", connect=ep)
+        assert (tmp_path / "state" / "manifest.json").exists() and saved["step"] >= 20
+        request(prefix, "main", "stop", connect=ep)
+        out, err = node.communicate(timeout=30)
+    finally:
+        prog.close()
+        node.kill()
+    assert node.returncode == 0, err
+    assert "stopped by request" in out

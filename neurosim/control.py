@@ -1,0 +1,159 @@
+"""Control and inspection of a running node over Zenoh queryables.
+
+Keys (under ``neurosim/<network>/<run>/_node/<node>/ctl/``): ``status`` (step,
+rate, per-group timings), ``stop``, ``save`` (a checkpoint now, to the node's
+``--save-state`` folder or ``?dir=PATH``), ``param?group=G&name=P[&value=V]``
+(get, or set a parameter the group declares runtime-settable), and
+``watch?output=G.OUT`` (the node starts publishing that output on
+``neurosim/<network>/<run>/_watch/G/OUT`` every step).
+
+The queryable's callback only queues the query; the node answers at its step
+barrier, so control never races the groups. Requests and replies are small JSON
+objects; a value is read as a YAML scalar and checked by the parameter's
+declaration — nothing is evaluated.
+"""
+from __future__ import annotations
+
+import json
+import queue
+import time
+from pathlib import Path
+from urllib.parse import parse_qs
+
+import numpy as np
+
+from . import checkpoint
+from .errors import NeurosimError, TransportError
+from .transport import Encoder, decode, open_session, zenoh_config
+from .yamlio import parse_scalar
+
+COMMANDS = ("status", "stop", "save", "param", "watch")
+
+
+class ControlServer:
+    def __init__(self, session, prefix: str, node: str, net, local: set[str], save_dir: Path | None):
+        self.session = session
+        self.prefix = prefix
+        self.node = node
+        self.net = net
+        self.local = local
+        self.save_dir = save_dir
+        self.pending: queue.SimpleQueue = queue.SimpleQueue()
+        self.watched: dict[str, tuple] = {}
+        self.stop_requested = False
+        self.t0 = time.perf_counter()
+        self.q = session.declare_queryable(f"{prefix}/_node/{node}/ctl/*", self.pending.put)
+
+    def serve(self) -> None:
+        """At the step barrier: answer the queued queries, publish watched outputs."""
+        while True:
+            try:
+                query = self.pending.get_nowait()
+            except queue.Empty:
+                break
+            try:
+                reply = self._answer(query)
+                query.reply(query.key_expr, json.dumps(reply, default=str).encode())
+            except NeurosimError as e:
+                query.reply_err(json.dumps({"error": str(e)}).encode())
+            except Exception as e:  # a malformed request never stops the node
+                query.reply_err(json.dumps({"error": f"bad request: {type(e).__name__}: {e}"}).encode())
+            finally:
+                query.drop()
+        for pub, enc in self.watched.values():
+            pub.put(enc.encode(self.net.step_count - 1))
+
+    def _answer(self, query) -> dict:
+        command = str(query.key_expr).rsplit("/", 1)[-1]
+        args = {k: v[0] for k, v in parse_qs(str(query.parameters)).items()}
+        if command == "status":
+            el = time.perf_counter() - self.t0
+            return {"node": self.node, "step": self.net.step_count,
+                    "rate": round(self.net.step_count / el, 2) if el > 0 else None,
+                    "timings_us": {k: v for k, v in self.net.timings().items() if k in self.local}}
+        if command == "stop":
+            self.stop_requested = True
+            return {"node": self.node, "stopping_after_step": self.net.step_count}
+        if command == "save":
+            d = Path(args["dir"]) if "dir" in args else self.save_dir
+            if d is None:
+                raise NeurosimError("no folder: start the node with --save-state DIR or give ?dir=PATH")
+            checkpoint.save(self.net, d, only=self.local)
+            return {"node": self.node, "saved": str(d), "step": self.net.step_count}
+        if command == "param":
+            g = args.get("group")
+            if g not in self.local:
+                raise NeurosimError(f"group {g!r} does not run on node '{self.node}' "
+                                    f"(its groups: {', '.join(sorted(self.local))})")
+            p = self.net.groups[g].p
+            name = args.get("name", "")
+            if "value" in args:
+                p.set(name, parse_scalar(args["value"]))
+            return {"group": g, "name": name, "value": p[name]}
+        if command == "watch":
+            addr = args.get("output", "")
+            g, _, o = addr.partition(".")
+            if g not in self.local:
+                raise NeurosimError(f"group {g!r} does not run on node '{self.node}'")
+            group = self.net.groups[g]
+            o = o or group.main_output
+            if o not in group.out:
+                raise NeurosimError(f"group '{g}' has no output '{o}' (outputs: {', '.join(group.out)})")
+            key = f"{self.prefix}/_watch/{g}/{o}"
+            if key not in self.watched:
+                self.watched[key] = (self.session.declare_publisher(key), Encoder(group.out[o]))
+            arr = group.out[o]
+            return {"key": key, "dtype": str(arr.dtype), "shape": list(arr.shape)}
+        raise NeurosimError(f"unknown command {command!r} (one of: {', '.join(COMMANDS)})")
+
+    def close(self):
+        self.q.undeclare()
+        for pub, _ in self.watched.values():
+            pub.undeclare()
+
+
+def request(prefix: str, node: str, command: str, params: str = "", connect=(), config_file=None,
+            timeout: float = 5.0) -> dict:
+    """Send one control request to a node and return its JSON reply."""
+    with open_session(zenoh_config(connect=connect, config_file=config_file)) as s:
+        sel = f"{prefix}/_node/{node}/ctl/{command}" + (f"?{params}" if params else "")
+        deadline = time.monotonic() + timeout
+        while True:
+            replies = list(s.get(sel, timeout=min(2.0, timeout)))
+            for r in replies:
+                if r.ok is not None:
+                    return json.loads(r.ok.payload.to_bytes())
+                raise TransportError(json.loads(r.err.payload.to_bytes()).get("error", "error"))
+            if time.monotonic() > deadline:
+                raise TransportError(f"node '{node}' did not answer {command} on {prefix} within {timeout:g} s")
+
+
+def watch(prefix: str, node: str, output: str, connect=(), config_file=None, count: int | None = None,
+          timeout: float = 10.0, on_array=None) -> int:
+    """Ask ``node`` to publish ``output`` and print one line per step it sends."""
+    info = request(prefix, node, "watch", f"output={output}", connect, config_file, timeout)
+    dtype, shape = np.dtype(info["dtype"]), tuple(info["shape"])
+    q: queue.SimpleQueue = queue.SimpleQueue()
+    n = 0
+    with open_session(zenoh_config(connect=connect, config_file=config_file)) as s:
+        sub = s.declare_subscriber(info["key"], lambda smp: q.put(smp.payload.to_bytes()))
+        try:
+            while count is None or n < count:
+                try:
+                    payload = q.get(timeout=timeout)
+                except queue.Empty:
+                    raise TransportError(f"no {output} from node '{node}' for {timeout:g} s") from None
+                try:
+                    step, _it, a = decode(payload, dtype, shape)
+                except ValueError:
+                    continue
+                if on_array is not None:
+                    on_array(step, a)
+                else:
+                    f = a.astype(np.float64).ravel()
+                    print(f"step {step}: {output} {list(shape)} min {f.min():.4g} mean {f.mean():.4g} "
+                          f"max {f.max():.4g} argmax {int(f.argmax())}", flush=True)
+                n += 1
+        finally:
+            sub.undeclare()
+    return n
