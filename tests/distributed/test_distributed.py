@@ -274,3 +274,15 @@ def test_control_and_watch_a_running_node(tmp_path):
         node.kill()
     assert node.returncode == 0, err
     assert "stopped by request" in out
+
+
+def test_async_mode_records_input_age(tmp_path):
+    net = split_file(tmp_path, "two")
+    out = tmp_path / "run"
+    summary = launch(net, load_spec(net), steps=200, out_dir=out, mode="async")
+    assert all(n["steps"] == 200 for n in summary["nodes"].values())
+    age = np.load(out / "points.out.age.npy", allow_pickle=False)
+    assert age.shape == (200,)
+    # −1 until the first message arrives, then the age in steps of the latest one (never negative)
+    seen = age[age >= 0]
+    assert seen.size > 0 and np.all(np.diff(np.flatnonzero(age >= 0)) == 1)
