@@ -145,3 +145,82 @@ def trajectory_error(est, ref, align: bool = True) -> dict:
     d = np.sqrt(((e - ref) ** 2).sum(1))
     return {"rmse": float(np.sqrt((d ** 2).mean())), "mean": float(d.mean()),
             "median": float(np.median(d)), "max": float(d.max())}
+
+
+# --------------------------------------------------------------- context paper
+# The scores of ../shared/papers/002_6d8cf0c345f63bc2.txt section VII-B, on place-cell
+# activities A[q, k] (query panorama q, place cell k), the query positions X[q]
+# and the positions L[k] where the place cells were learned.
+
+def _distances(query_positions, place_positions):
+    q = np.asarray(query_positions, float)[:, None, :2]
+    p = np.asarray(place_positions, float)[None, :, :2]
+    return np.sqrt(((q - p) ** 2).sum(-1))
+
+
+def three_winners_distance(A, query_positions, place_positions, k: int = 3, normalise: str = "ideal") -> float:
+    """3WD: the mean distance between each query position and the positions where
+    its k = 3 most active place cells were learned, normalised so that 1 is the
+    best possible score.
+
+    The paper normalises "by the average distance between two learned places" and
+    states that the result is ≥ 1 with 1 the best. We take the normaliser that
+    makes both true: the same mean distance for the k *nearest* learned places (a
+    perfect recogniser) — ``normalise="ideal"``, the default. ``"spacing"`` divides
+    by the mean nearest-neighbour distance between learned places instead (the
+    literal reading; then the score can be < 1)."""
+    A = np.asarray(A, float)
+    D = _distances(query_positions, place_positions)
+    if A.shape != D.shape:
+        raise NeurosimError(f"activities {A.shape} do not match {D.shape} (queries, learned places)")
+    k = min(k, A.shape[1])
+    winners = np.argsort(-A, axis=1, kind="stable")[:, :k]
+    got = np.take_along_axis(D, winners, axis=1).mean()
+    if normalise == "ideal":
+        best = np.sort(D, axis=1)[:, :k].mean()
+    elif normalise == "spacing":
+        P = _distances(place_positions, place_positions)
+        np.fill_diagonal(P, np.inf)
+        best = P.min(axis=1).mean()
+    else:
+        raise NeurosimError(f"normalise must be 'ideal' or 'spacing', got {normalise!r}")
+    return float(got / best) if best > 0 else float("inf")
+
+
+def mean_average_precision(A, query_positions, place_positions, n_relevant: int = 3,
+                           radius: float | None = None) -> float:
+    """MAP: for each query, rank the place cells by activity; the relevant ones are
+    the ``n_relevant`` learned nearest to the query position (or those within
+    ``radius``); average precision = mean over the relevant cells of the precision
+    at their rank; MAP = mean over queries (in [0, 1], 1 perfect)."""
+    A = np.asarray(A, float)
+    D = _distances(query_positions, place_positions)
+    if radius is not None:
+        relevant = D <= radius
+    else:
+        n = min(n_relevant, D.shape[1])
+        nearest = np.argsort(D, axis=1, kind="stable")[:, :n]
+        relevant = np.zeros_like(D, bool)
+        np.put_along_axis(relevant, nearest, True, axis=1)
+    order = np.argsort(-A, axis=1, kind="stable")
+    rel_sorted = np.take_along_axis(relevant, order, axis=1)
+    hits = np.cumsum(rel_sorted, axis=1)
+    ranks = np.arange(1, A.shape[1] + 1)[None, :]
+    prec_at = hits / ranks
+    n_rel = rel_sorted.sum(axis=1)
+    ap = np.where(n_rel > 0, (prec_at * rel_sorted).sum(axis=1) / np.maximum(n_rel, 1), 0.0)
+    keep = n_rel > 0
+    return float(ap[keep].mean()) if keep.any() else 0.0
+
+
+def winners_to_noise_ratio(A, k: int = 3) -> float:
+    """WNR: per query, the mean activity of the k = 3 most active place cells over
+    the mean activity of the others; averaged over queries (≥ 1, higher better)."""
+    A = np.asarray(A, float)
+    if A.shape[1] <= k:
+        raise NeurosimError(f"WNR needs more than {k} place cells, got {A.shape[1]}")
+    s = -np.sort(-A, axis=1)
+    win = s[:, :k].mean(axis=1)
+    noise = s[:, k:].mean(axis=1)
+    ratio = np.where(noise > 0, win / np.maximum(noise, 1e-300), np.inf)
+    return float(np.mean(ratio[np.isfinite(ratio)])) if np.isfinite(ratio).any() else float("inf")

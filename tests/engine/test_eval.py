@@ -47,3 +47,27 @@ def test_trajectory_error_is_rotation_invariant():
     est = ref @ R.T + [3, -2]
     assert ev.trajectory_error(est, ref)["rmse"] < 1e-9
     assert ev.trajectory_error(est, ref, align=False)["rmse"] > 1
+
+
+def test_three_winners_distance_hand_case():
+    places = np.array([[0.0, 0], [1, 0], [2, 0], [3, 0], [4, 0]])
+    q = np.array([[2.0, 0]])
+    perfect = np.array([[0.1, 0.5, 1.0, 0.5, 0.1]])  # winners: 2, 1, 3 → distances 0, 1, 1
+    assert ev.three_winners_distance(perfect, q, places) == pytest.approx(1.0)
+    wrong = np.array([[1.0, 0.9, 0.0, 0.1, 0.8]])    # winners: 0, 1, 4 → 2, 1, 2 → 5/3 over 2/3
+    assert ev.three_winners_distance(wrong, q, places) == pytest.approx(2.5)
+    assert ev.three_winners_distance(wrong, q, places, normalise="spacing") == pytest.approx(5 / 3)
+
+
+def test_map_hand_case():
+    places = np.array([[0.0, 0], [1, 0], [2, 0], [3, 0]])
+    q = np.array([[0.0, 0]])
+    # relevant (2 nearest): cells 0 and 1; ranking 0, 2, 1, 3 → precisions 1 and 2/3
+    A = np.array([[0.9, 0.5, 0.7, 0.1]])
+    assert ev.mean_average_precision(A, q, places, n_relevant=2) == pytest.approx((1 + 2 / 3) / 2)
+    assert ev.mean_average_precision(A, q, places, radius=0.5) == pytest.approx(1.0)
+
+
+def test_wnr_hand_case():
+    A = np.array([[1.0, 0.8, 0.6, 0.2, 0.2], [0.5, 0.5, 0.5, 0.5, 0.5]])
+    assert ev.winners_to_noise_ratio(A) == pytest.approx((0.8 / 0.2 + 1.0) / 2)
