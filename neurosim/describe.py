@@ -65,10 +65,33 @@ def _describe(reg, cls, full: bool) -> str:
                 topo = f", link types {', '.join(d.topologies)}" if d.topologies else ""
                 lines.append(f"    {r} ({flags}{topo})" + (f" — {d.doc}" if d.doc else ""))
         outs = getattr(cls, "outputs_doc", None) or {}
-        if outs:
-            lines.append("   outputs:")
-            lines += [f"    {k} — {v}" for k, v in outs.items()]
+        ports = _example_ports(cls) if full else {}
+        names = list(dict.fromkeys([*ports, *outs]))
+        if names:
+            lines.append("   outputs" + (" (shapes for the example inputs):" if ports else ":"))
+            for k in names:
+                shape = f" {ports[k].dtype}{list(ports[k].shape)}" if k in ports else ""
+                lines.append(f"    {k}{shape}" + (f" — {outs[k]}" if k in outs else ""))
     return "\n".join(lines)
+
+
+def _example_ports(cls) -> dict:
+    """The output ports of a group built from its contract-test examples (for
+    ``neurosim list TYPE``); empty when it cannot be built here (data, extras)."""
+    import tempfile
+
+    import numpy as np
+
+    from .params import resolve_params
+    from .testing import drive
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            given = cls.example_params(tmp)
+            p = resolve_params(cls.params, given, lambda k: k)
+            inputs = cls.example_inputs(p, np.random.default_rng(0))
+            return drive(cls, given, inputs, links=cls.example_links(), size=cls.example_size()).ports
+    except Exception:  # documentation only: never fail `neurosim list` on it
+        return {}
 
 
 def plan_text(network) -> str:
