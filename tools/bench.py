@@ -1,5 +1,5 @@
 """Benchmarks: ``python tools/bench.py AREA [--json] [--quick]`` prints one JSON
-object of figures measured in this run (AREA: engine, world, vision, zenoh).
+object of figures measured in this run (AREA: engine, world, vision, zenoh, ratslam).
 
 Speed targets are measured here, never asserted in timed tests: the machines are
 shared and noisy, so compare ratios measured in the same run."""
@@ -19,6 +19,7 @@ AREAS = {
     "world": ["bench_world"],
     "vision": ["bench_vision_a", "bench_vision_b"],
     "zenoh": ["bench_zenoh"],
+    "ratslam": ["bench_ratslam"],
 }
 
 

@@ -1,0 +1,377 @@
+"""RatSLAM vs PCNN–RatSLAM (../shared/papers/004_2e60a4223700f367.txt, Table 1 metrics
+and the template-activity / experience-map figures) on real and synthetic data.
+
+    python scripts/ratslam_eval.py --dataset nordland [--quick] [--out DIR]
+    python scripts/ratslam_eval.py --dataset world-night [--quick]
+    python scripts/ratslam_eval.py --dataset tuc-corridor [--quick]
+
+- nordland: networks/ratslam.yaml and networks/pcnn_ratslam.yaml on the summer
+  traverse, then (state carried over, no odometry between the two: a kidnap)
+  the winter traverse of the same frames. A winter match is a TP when the
+  matched template was created within ±2 frames of the same frame number in
+  summer, FP otherwise; a winter frame without a match is a FN (every winter
+  frame has its summer place). Relocalisation time: winter frames until the
+  current experience is a summer experience within ±2 frames.
+- world-night: the campus loop driven three times in the synthetic world with
+  dim, fluctuating light and shot/read noise; laps 2–3 are scored with the
+  exact poses (TP: the matched template was created within ``radius`` m).
+- tuc-corridor: the back end alone (pose cells + experience map) on the wheel
+  odometry with the recorded loop proposals as view-cell matches; trajectory
+  error of the experience map after a rigid alignment, with and without loops.
+
+Writes ``results.json`` and PNG figures into the output folder (default
+``results/ratslam_eval/<dataset>``).
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from neurosim import EndOfData  # noqa: E402
+from neurosim.eval import align_2d, trajectory_error  # noqa: E402
+from neurosim.network import build  # noqa: E402
+from neurosim.spec import load_spec  # noqa: E402
+
+NETWORKS = {"ratslam": ROOT / "networks" / "ratslam.yaml", "pcnn_ratslam": ROOT / "networks" / "pcnn_ratslam.yaml"}
+RATSLAM_GROUPS = ("view", "pose", "map")
+TRACE = {"view": ("id", "new", "best", "difference"), "map": ("current", "action"), "pose": ("energy",)}
+
+
+def _tqdm(it, **kw):
+    try:
+        from tqdm import tqdm
+        return tqdm(it, **kw)
+    except ImportError:      # pragma: no cover
+        return it
+
+
+def run_net(net, steps, label, extra=(), on_step=None) -> dict:
+    """Step ``net`` up to ``steps`` times (or to the end of its data) and trace the
+    RatSLAM outputs and ``extra`` (group, output) pairs per step."""
+    keys = [(g, o) for g, outs in TRACE.items() for o in outs] + [("map", "pose"), ("pose", "pose")] + list(extra)
+    trace = {f"{g}.{o}": [] for g, o in keys}
+    n = steps if steps is not None else (net.default_steps() or 10 ** 9)
+    t0 = time.perf_counter()
+    done = 0
+    for k in _tqdm(range(n), desc=label, leave=False, mininterval=1.0):
+        if on_step is not None:
+            on_step(net, k)
+        try:
+            net.step()
+        except EndOfData:
+            break
+        done += 1
+        for g, o in keys:
+            trace[f"{g}.{o}"].append(np.array(net.groups[g].out[o]).copy())
+    dt = time.perf_counter() - t0
+    out = {k: np.array(v).reshape(len(v), -1).squeeze(-1) if np.array(v).size == len(v) else np.array(v)
+           for k, v in trace.items()}
+    out["steps"] = done
+    out["seconds"] = dt
+    return out
+
+
+def carry_state(src, dst):
+    for g in RATSLAM_GROUPS:
+        dst.groups[g].set_state(copy.deepcopy(src.groups[g].get_state()))
+
+
+def confusion(tp, fp, fn) -> dict:
+    p = tp / (tp + fp) if tp + fp else 0.0
+    r = tp / (tp + fn) if tp + fn else 0.0
+    return {"tp": int(tp), "fp": int(fp), "fn": int(fn), "precision": p, "recall": r,
+            "f1": 2 * p * r / (p + r) if p + r else 0.0}
+
+
+# ------------------------------------------------------------------ figures
+def plot_run(path: Path, title: str, traces: list[dict], gt_xy: np.ndarray, map_state: dict, boundaries=()):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(1, 2, figsize=(13, 5))
+    vt = np.concatenate([t["view.id"] for t in traces])
+    ex = np.concatenate([t["map.current"] for t in traces])
+    steps = np.arange(len(vt))
+    ax[0].plot(steps, ex, ".", ms=1.5, color="tab:blue", label="active experience")
+    ax[0].plot(steps, vt, ".", ms=1.5, color="tab:red", label="active view template")
+    for b in boundaries:
+        ax[0].axvline(b, color="k", lw=0.8, ls="--")
+    ax[0].set_xlabel("step")
+    ax[0].set_ylabel("id")
+    ax[0].legend(loc="upper left", markerscale=6)
+    ax[0].set_title(f"{title}: template and experience activity")
+    # experience map, rigidly aligned to the ground truth through the per-step poses
+    est = np.concatenate([t["map.pose"][:, :2] for t in traces])
+    ok = np.isfinite(gt_xy).all(1)
+    R, tvec = _rigid(est[ok], gt_xy[ok])
+    nodes = np.c_[map_state["x"], map_state["y"]] @ R.T + tvec
+    ax[1].plot(gt_xy[:, 0], gt_xy[:, 1], "-", color="0.6", lw=2, label="ground truth")
+    for a, b in zip(map_state["from"], map_state["to"]):
+        ax[1].plot(nodes[[a, b], 0], nodes[[a, b], 1], "-", color="tab:blue", lw=0.6)
+    ax[1].plot(nodes[:, 0], nodes[:, 1], ".", ms=2, color="tab:blue", label="experience map")
+    ax[1].set_aspect("equal", adjustable="datalim")
+    ax[1].legend(loc="best")
+    ax[1].set_title("experience map over the ground truth (rigid alignment)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _rigid(est, ref):
+    me, mr = est.mean(0), ref.mean(0)
+    H = (est - me).T @ (ref - mr)
+    U, _, Vt = np.linalg.svd(H)
+    d = np.sign(np.linalg.det(Vt.T @ U.T))
+    R = Vt.T @ np.diag([1.0, d]) @ U.T
+    return R, mr - me @ R.T
+
+
+def plot_metrics(path: Path, results: dict, title: str):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    names = list(results)
+    fig, ax = plt.subplots(1, 3, figsize=(11, 3.5))
+    for i, key in enumerate(("tp", "fp", "f1")):
+        ax[i].bar(names, [results[n]["metrics"][key] for n in names], color=["tab:blue", "tab:red"][:len(names)])
+        ax[i].set_title(key.upper())
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------- nordland
+def eval_nordland(out: Path, quick: bool) -> dict:
+    frames = [0, 300] if quick else None
+    results = {}
+    for name, path in NETWORKS.items():
+        over = {"range": frames}
+        nets, traces = {}, {}
+        for season in ("summer", "winter"):
+            net = build(load_spec(path, {**over, "season": season}), seed=0)
+            if season == "winter":
+                carry_state(nets["summer"], net)
+            traces[season] = run_net(net, None, f"{name} {season}",
+                                     extra=[("camera", "frame"), ("camera", "pose"), ("camera", "gt_valid")])
+            nets[season] = net
+        s, w = traces["summer"], traces["winter"]
+        n_s = s["steps"]
+        # template → (season, frame) of its creation
+        created_frame = {}
+        for tr, season in ((s, "summer"), (w, "winter")):
+            for k in np.flatnonzero(tr["view.new"]):
+                created_frame[int(tr["view.id"][k])] = (season, int(tr["camera.frame"][k]))
+        exp_created = {}
+        for tr, season in ((s, "summer"), (w, "winter")):
+            for k in np.flatnonzero(tr["map.action"] == 1):
+                exp_created[int(tr["map.current"][k])] = (season, int(tr["camera.frame"][k]))
+        tol = 20          # ±2 frames = ±20 s of video (frames are 10 s apart)
+        tp = fp = fn = fp_winter = 0
+        for k in range(w["steps"]):
+            if w["view.new"][k] or w["view.id"][k] < 0:
+                fn += 1
+                continue
+            season, f = created_frame.get(int(w["view.id"][k]), ("?", -10 ** 9))
+            if season == "summer" and abs(f - int(w["camera.frame"][k])) <= tol:
+                tp += 1
+            else:
+                fp += 1
+                fp_winter += season == "winter"
+        summer_matches = int(np.sum(~s["view.new"].astype(bool)))
+        summer_true = 0
+        for k in np.flatnonzero(~s["view.new"].astype(bool)):
+            f = created_frame.get(int(s["view.id"][k]), ("?", -10 ** 9))[1]
+            summer_true += abs(f - int(s["camera.frame"][k])) <= tol
+        reloc = None
+        for k in range(w["steps"]):
+            season, f = exp_created.get(int(w["map.current"][k]), ("?", -10 ** 9))
+            if season == "summer" and abs(f - int(w["camera.frame"][k])) <= tol:
+                reloc = k
+                break
+        correct_exp = np.array([exp_created.get(int(c), ("?", -10 ** 9))[0] == "summer"
+                                and abs(exp_created[int(c)][1] - int(fr)) <= tol
+                                for c, fr in zip(w["map.current"], w["camera.frame"])])
+        gt = np.concatenate([s["camera.pose"][:, :2], w["camera.pose"][:, :2]])
+        est = np.concatenate([s["map.pose"][:, :2], w["map.pose"][:, :2]])
+        net = nets["winter"]
+        m = net.groups["map"].map()
+        results[name] = {
+            "metrics": confusion(tp, fp, fn), "winter_fp_to_winter_templates": fp_winter,
+            "summer_matches": summer_matches, "summer_matches_within_2_frames": int(summer_true),
+            "templates": int(net.groups["view"].out["count"][0]),
+            "templates_summer": int(s["view.new"].sum()), "templates_winter": int(w["view.new"].sum()),
+            "experiences": int(len(m["x"])), "links": int(len(m["from"])),
+            "loop_closures_winter": int(np.sum(w["map.action"] == 2)),
+            "relocalisation_frames": reloc,
+            "winter_frames_on_correct_summer_experience": int(correct_exp.sum()),
+            "ate_summer_m": trajectory_error(s["map.pose"][:, :2], s["camera.pose"][:, :2]),
+            "ate_winter_m": trajectory_error(w["map.pose"][:, :2], w["camera.pose"][:, :2]),
+            "ate_both_m": trajectory_error(est, gt),
+            "steps": {"summer": n_s, "winter": w["steps"]},
+            "steps_per_s": (n_s + w["steps"]) / (s["seconds"] + w["seconds"]),
+        }
+        plot_run(out / f"nordland_{name}.png", f"Nordland {name}", [s, w], gt, m, boundaries=[n_s])
+        print(name, json.dumps(results[name]["metrics"]), "reloc", reloc, flush=True)
+    plot_metrics(out / "nordland_metrics.png", results, "Nordland winter vs summer")
+    return {"dataset": "nordland", "frames": frames or "all", "tolerance_frames": 2, "networks": results}
+
+
+# ------------------------------------------------------------- world-night
+def _world_spec(base: Path, out: Path, quick: bool, name: str) -> Path:
+    """The network's RatSLAM part with the synthetic world as its source."""
+    doc = yaml.safe_load(base.read_text())
+    inc = doc.pop("include", None)
+    if inc:                                    # merge the variant over its base by hand
+        parent = yaml.safe_load((base.parent / inc).read_text())
+        parent["params"].update(doc.get("params", {}))
+        parent["groups"].update(doc.get("groups", {}))
+        parent["links"] += doc.get("links", [])
+        parent["network"] = doc["network"]
+        doc = parent
+    p = doc["params"]
+    p.pop("season")
+    p.pop("range")
+    p.update({"cell_size": 1.0, "threshold": 0.085, "shift": 5})
+    doc["groups"].pop("camera")
+    doc["groups"]["robot"] = {"type": "io.robot", "params": {
+        "world": "campus", "trajectory": "route", "route": "loop", "closed": True, "repeat": 3,
+        "step": 0.5 if quick else 0.25, "odometry_noise": [0.02, 2.0], "dt": 0.1}}
+    doc["groups"]["camera"] = {"type": "io.panorama", "params": {
+        "world": "campus", "width": 240, "height": 40, "illumination": 0.2, "photons": 1000.0,
+        "read_noise": 0.005, "bits": 8}}
+    doc["groups"]["view"]["params"]["panoramic"] = True
+    doc["groups"]["pose"]["params"]["dt"] = 0.1
+    doc["groups"]["map"]["params"]["dt"] = 0.1
+    links = [l for l in doc["links"] if not str(l["from"]).startswith("camera.delta")]
+    links += [{"from": "robot.pose", "to": "camera", "role": "pose"},
+              {"from": "robot.time", "to": "camera", "role": "time"},
+              {"from": "robot.odometry", "to": "pose", "role": "odometry"},
+              {"from": "robot.odometry", "to": "map", "role": "odometry"}]
+    doc["links"] = links
+    doc["record"] = []
+    doc["network"] = f"{name}_world_night"
+    path = out / f"{name}_world_night.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def eval_world_night(out: Path, quick: bool, radius: float = 1.0) -> dict:
+    results = {}
+    for name, base in NETWORKS.items():
+        spec_path = _world_spec(base, out, quick, name)
+        net = build(load_spec(spec_path), seed=0)
+        rng = np.random.default_rng(7)
+        level = {"v": 0.2}
+
+        def flicker(net, k):
+            # dim light: a slow drift between 10 % and 30 % of daylight, ±20 % frame-to-frame flicker
+            level["v"] = float(np.clip(level["v"] + rng.normal(0, 0.01), 0.1, 0.3))
+            net.groups["camera"].p.set("illumination", level["v"] * float(rng.uniform(0.8, 1.2)))
+
+        tr = run_net(net, None, f"{name} world-night", extra=[("robot", "pose")], on_step=flicker)
+        n = tr["steps"]
+        lap = n // 3
+        pos = tr["robot.pose"][:, :2]
+        created = {}
+        for k in np.flatnonzero(tr["view.new"]):
+            created[int(tr["view.id"][k])] = k
+        tp = fp = fn = 0
+        for k in range(lap, n):
+            if tr["view.new"][k] or tr["view.id"][k] < 0:
+                fn += 1
+                continue
+            c = created.get(int(tr["view.id"][k]))
+            if c is not None and np.hypot(*(pos[c] - pos[k])) <= radius and k - c >= lap // 2:
+                tp += 1
+            else:
+                fp += 1
+        m = net.groups["map"].map()
+        results[name] = {"metrics": confusion(tp, fp, fn), "templates": int(net.groups["view"].out["count"][0]),
+                         "experiences": len(m["x"]), "links": len(m["from"]),
+                         "loop_closures": int(np.sum(tr["map.action"] == 2)),
+                         "ate_m": trajectory_error(tr["map.pose"][:, :2], pos),
+                         "steps": n, "steps_per_s": n / tr["seconds"]}
+        plot_run(out / f"world_night_{name}.png", f"world-night {name}", [tr], pos, m, boundaries=[lap, 2 * lap])
+        print(name, json.dumps(results[name]["metrics"]), flush=True)
+    plot_metrics(out / "world_night_metrics.png", results, "synthetic campus at night, laps 2–3")
+    return {"dataset": "world-night", "radius_m": radius, "networks": results}
+
+
+# ------------------------------------------------------------ tuc-corridor
+def _tuc_spec(out: Path, quick: bool, threshold: float, label: str) -> Path:
+    base = yaml.safe_load(NETWORKS["ratslam"].read_text())
+    p = base["params"]
+    doc = {"schema_version": 1, "network": f"ratslam_tuc_{label}",
+           "doc": "RatSLAM back end on the TUC corridor odometry with the recorded loop proposals",
+           "groups": {
+               "log": {"type": "io.tuc_log", "params": {"every": 5, **({"range": [0, 6000]} if quick else {})}},
+               "view": {"type": "ratslam.external_view_cells", "size": 10000,
+                        "params": {"threshold": threshold, "gap": 20}},
+               "pose": {"type": "ratslam.pose_cells", "params": {
+                   "dim_xy": p["dim_xy"], "dim_th": p["dim_th"], "cell_size": 1.0, "dt": 0.5,
+                   "inject_energy": p["inject_energy"]}},
+               "map": {"type": "ratslam.experience_map", "params": {
+                   "threshold": p["exp_threshold"], "correction": p["correction"], "loops": p["loops"],
+                   "dim_xy": p["dim_xy"], "dim_th": p["dim_th"], "dt": 0.5}}},
+           "links": [{"from": "log.loops", "to": "view", "role": "loops"},
+                     {"from": "log.n_loops", "to": "view", "role": "n_loops"},
+                     {"from": "log.odometry", "to": "pose", "role": "odometry"},
+                     {"from": "view.id", "to": "pose", "role": "template"},
+                     {"from": "log.odometry", "to": "map", "role": "odometry"},
+                     {"from": "pose.pose", "to": "map", "role": "pose"},
+                     {"from": "view.id", "to": "map", "role": "template"}]}
+    path = out / f"ratslam_tuc_{label}.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def eval_tuc(out: Path, quick: bool, threshold: float = 0.0) -> dict:
+    results = {}
+    for label, thr in (("with_loops", threshold), ("without_loops", 2.0)):
+        net = build(load_spec(_tuc_spec(out, quick, thr, label)), seed=0)
+        tr = run_net(net, None, f"tuc {label}", extra=[("log", "pose")])
+        gt = tr["log.pose"][:, :2]
+        m = net.groups["map"].map()
+        results[label] = {"ate_m": trajectory_error(tr["map.pose"][:, :2], gt),
+                          "experiences": len(m["x"]), "links": len(m["from"]),
+                          "loop_closures": int(np.sum(tr["map.action"] == 2)),
+                          "view_matches": int(np.sum(~tr["view.new"].astype(bool))),
+                          "steps": tr["steps"], "steps_per_s": tr["steps"] / tr["seconds"]}
+        plot_run(out / f"tuc_{label}.png", f"TUC corridor {label}", [tr], gt, m)
+        print(label, json.dumps(results[label]["ate_m"]), flush=True)
+    return {"dataset": "tuc-corridor", "every": 5, "proposal_threshold": threshold, "runs": results}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--dataset", choices=("nordland", "world-night", "tuc-corridor"), default="nordland")
+    ap.add_argument("--out", type=Path, default=None, help="output folder (default results/ratslam_eval/<dataset>)")
+    ap.add_argument("--quick", action="store_true", help="a short run (300 Nordland frames, coarse world, "
+                                                          "1/4 of TUC)")
+    a = ap.parse_args(argv)
+    out = a.out or ROOT / "results" / "ratslam_eval" / a.dataset
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    fn = {"nordland": eval_nordland, "world-night": eval_world_night, "tuc-corridor": eval_tuc}[a.dataset]
+    res = fn(out, a.quick)
+    res["quick"] = a.quick
+    res["wall_s"] = round(time.perf_counter() - t0, 1)
+    (out / "results.json").write_text(json.dumps(res, indent=2, default=float))
+    print(f"wrote {out / 'results.json'}")
+    return res
+
+
+if __name__ == "__main__":
+    main()
