@@ -181,6 +181,7 @@ class _NodeRunner:
                 if self.where[g] == self.node:
                     mine.setdefault(g, set()).add(o)
         self.age_streams = {}
+        self.source_step: dict[str, int] = {}
         self.out_dir = out_dir
         boxes = {}
         for g, o in sorted(need[self.node]):
@@ -251,6 +252,9 @@ class _NodeRunner:
                                      f"for step {step} after {self.timeout:g} s")
 
     def latest_message(self, box, array, step, group, output):
+        """Async mode: take the newest message, and record which step of the remote
+        output was used at this step (−1 before the first; the input's age in steps
+        is ``step − source_step``, negative when the producer runs ahead)."""
         latest = None
         while True:
             try:
@@ -263,15 +267,12 @@ class _NodeRunner:
         key = f"{group}.{output}"
         if latest is not None:
             np.copyto(array, latest[2])
-            self.last_step_of = getattr(self, "last_step_of", {})
-            self.last_step_of[key] = latest[0]
-        last = getattr(self, "last_step_of", {}).get(key)
-        age = -1 if last is None else step - last
+            self.source_step[key] = latest[0]
         if self.out_dir is not None:
             stream = self.age_streams.get(key)
             if stream is None:
-                stream = self.age_streams[key] = NpyStream(self.out_dir / f"{key}.age.npy", (), np.int64)
-            stream.append(np.int64(age))
+                stream = self.age_streams[key] = NpyStream(self.out_dir / f"{key}.source_step.npy", (), np.int64)
+            stream.append(np.int64(self.source_step.get(key, -1)))
 
     def wait_consumers(self, step):
         """Backpressure: do not run more than ``window`` steps ahead of a consumer."""

@@ -1,2 +1,2 @@
 """The visual front end shared by the reference models."""
-from . import pcnn, sift_bow, slsbh, templates  # noqa: F401  (imports register the types)
+from . import focus, gist, gradient, logpolar, pcnn, sift_bow, slsbh, templates  # noqa: F401  (imports register the types)

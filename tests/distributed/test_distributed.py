@@ -281,8 +281,9 @@ def test_async_mode_records_input_age(tmp_path):
     out = tmp_path / "run"
     summary = launch(net, load_spec(net), steps=200, out_dir=out, mode="async")
     assert all(n["steps"] == 200 for n in summary["nodes"].values())
-    age = np.load(out / "points.out.age.npy", allow_pickle=False)
-    assert age.shape == (200,)
-    # −1 until the first message arrives, then the age in steps of the latest one (never negative)
-    seen = age[age >= 0]
-    assert seen.size > 0 and np.all(np.diff(np.flatnonzero(age >= 0)) == 1)
+    src = np.load(out / "points.out.source_step.npy", allow_pickle=False)
+    assert src.shape == (200,)
+    # −1 until the first message arrives, then the step of the newest value used: never going back
+    seen = src[src >= 0]
+    assert seen.size > 0 and np.all(src[np.argmax(src >= 0):] >= 0) and np.all(np.diff(seen) >= 0)
+    assert seen.max() <= 199
