@@ -20,6 +20,7 @@ AREAS = {
     "vision": ["bench_vision_a", "bench_vision_b"],
     "zenoh": ["bench_zenoh"],
     "ratslam": ["bench_ratslam"],
+    "mcn": ["bench_mcn"],
 }
 
 

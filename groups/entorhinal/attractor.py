@@ -1,0 +1,607 @@
+"""Kernels of the grid-cell continuous attractor (``../shared/papers/003_f315cfbc06222fac.txt``
+section IV-B): ``move``, ``injectEnergy`` and ``runAttractorDynamics`` on an
+(x, y, θ) torus of N_x × N_y × N_θ cells, flat index c = (i·N_y + j)·N_θ + l.
+
+move(x′, y′, θ′): layer l represents the global orientation φ_l = l·2π/N_θ; its
+activity moves by (x′ cos φ_l − y′ sin φ_l, x′ sin φ_l + y′ cos φ_l) / cell size,
+then every layer moves by θ′ / (2π/N_θ) layers. Fractional shifts are split
+trilinearly between the 8 neighbouring cells (the bilinear split of RatSLAM's
+pose cells, plus the linear split between layers); all shifts wrap around.
+
+runAttractorDynamics():
+    b = K_e ⊛ a                        (local excitation, σ_e = 0.001 cell: the identity)
+    a = [b − λ · (K_i ⊛ b)]⁺           (inhibition, σ_i = (7, 7, 2.5) cells)
+    a ← a / Σa;  a_c ← 0 where a_c < 0.001;  a ← a / Σa
+K_e and K_i are Gaussians on the torus (wrapped distances) normalised to sum 1.
+The paper gives the widths, not the gain of the inhibition: λ is ours (default 1).
+
+Two paths give the same numbers (tested): a *sparse* one that works on the
+list of cells with non-zero activity only (inhibition evaluated at the active
+cells as a pairwise sum over the active cells — cells at zero stay at zero
+after [·]⁺, so no other cell needs it), and a *dense* FFT circular convolution
+used when the work of the sparse path would exceed ``sparse_max``
+multiply–adds (the activity spread over several packets, or a wide injection).
+
+Every kernel has a plain-numpy reference (``*_reference``) used by the tests.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+def _fft():
+    # scipy.fft (float32 transforms) is imported on first use: it costs ~0.6 s of
+    # start-up that networks without a dense grid-cell step should not pay
+    import scipy.fft
+    return scipy.fft
+
+
+# ------------------------------------------------------------------ kernels
+def wrapped_gaussian_table(n: int, sigma: float, radius: int | None = None) -> np.ndarray:
+    """g[d] = exp(−dw²/2σ²), dw = min(d, n − d) (the wrapped distance), for
+    d = 0..n−1; zero beyond ``radius`` cells when given. Not normalised."""
+    d = np.arange(n)
+    dw = np.minimum(d, n - d).astype(np.float64)
+    g = np.exp(-0.5 * (dw / sigma) ** 2)
+    if radius is not None:
+        g[dw > radius] = 0.0
+    return g
+
+
+def excitation_radius(sigma: float) -> int:
+    """Support radius of the excitatory Gaussian: values below 1e-12 of the peak
+    are dropped (σ_e = 0.001 cell gives 0: the identity)."""
+    return int(math.floor(sigma * math.sqrt(2.0 * math.log(1e12))))
+
+
+class Kernels:
+    """Separable tables of the two normalised Gaussians on an (N_x, N_y, N_θ)
+    torus, and their 3-D FFTs for the dense path."""
+
+    def __init__(self, shape, sigma_exc, sigma_inh):
+        nx, ny, nt = shape
+        self.shape = (nx, ny, nt)
+        r = [min(excitation_radius(s), (n - 1) // 2) for s, n in zip(sigma_exc, shape)]
+        self.exc_radius = np.array(r, np.int64)
+        ex = [wrapped_gaussian_table(n, s, rr) for n, s, rr in zip(shape, sigma_exc, r)]
+        inh = [wrapped_gaussian_table(n, s) for n, s in zip(shape, sigma_inh)]
+        ze = np.prod([t.sum() for t in ex])
+        zi = np.prod([t.sum() for t in inh])
+        # the normalisation (sum 1 over the torus) is folded into the x table
+        self.ex = (ex[0] / ze, ex[1], ex[2])
+        self.inh = (inh[0] / zi, inh[1], inh[2])
+        self.identity_exc = bool(np.all(self.exc_radius == 0))
+        self._fft_inh = None
+        self._fft_exc = None
+
+    def dense(self, tables) -> np.ndarray:
+        tx, ty, tt = tables
+        return (tx[:, None, None] * ty[None, :, None] * tt[None, None, :])
+
+    @property
+    def fft_inh(self):
+        if self._fft_inh is None:
+            self._fft_inh = _fft().rfftn(self.dense(self.inh).astype(np.float32))
+        return self._fft_inh
+
+    @property
+    def fft_exc(self):
+        if self._fft_exc is None:
+            self._fft_exc = _fft().rfftn(self.dense(self.ex).astype(np.float32))
+        return self._fft_exc
+
+
+def layer_shifts(x, y, theta, n_theta, cell_x, cell_y):
+    """Per-layer (Δi, Δj) in cells for a robot-frame translation (x′, y′) in m,
+    and the layer shift Δl for a rotation θ′ (rad)."""
+    phi = np.arange(n_theta) * (2.0 * np.pi / n_theta)
+    dx = (x * np.cos(phi) - y * np.sin(phi)) / cell_x
+    dy = (x * np.sin(phi) + y * np.cos(phi)) / cell_y
+    return dx, dy, theta / (2.0 * np.pi / n_theta)
+
+
+@njit(nogil=True, cache=True)
+def _touch(c, mark, touched, n):
+    if not mark[c]:
+        mark[c] = True
+        touched[n] = c
+        n += 1
+    return n
+
+
+@njit(nogil=True, cache=True)
+def move_scatter(act, idx, n_act, nx, ny, nt, dxs, dys, dl, buf, mark, touched, n_touched):
+    """Move the active cells (idx[:n_act], values act[idx]) into ``buf`` with a
+    trilinear split of the fractional shift; act is zeroed where read. Returns
+    the new count of touched cells (listed in ``touched``, flagged in ``mark``)."""
+    for k in range(n_act):
+        c = idx[k]
+        v = act[c]
+        act[c] = 0.0
+        if v == 0.0:
+            continue
+        l = c % nt
+        ij = c // nt
+        j = ij % ny
+        i = ij // ny
+        fx = i + dxs[l]
+        fy = j + dys[l]
+        fl = l + dl
+        x0 = math.floor(fx)
+        y0 = math.floor(fy)
+        l0 = math.floor(fl)
+        wx = fx - x0
+        wy = fy - y0
+        wl = fl - l0
+        ix0 = int(x0) % nx
+        iy0 = int(y0) % ny
+        il0 = int(l0) % nt
+        for a in range(2):
+            w_a = (1.0 - wx) if a == 0 else wx
+            if w_a == 0.0:
+                continue
+            ci = (ix0 + a) % nx
+            for b in range(2):
+                w_b = (1.0 - wy) if b == 0 else wy
+                if w_b == 0.0:
+                    continue
+                cj = (iy0 + b) % ny
+                for g in range(2):
+                    w_g = (1.0 - wl) if g == 0 else wl
+                    if w_g == 0.0:
+                        continue
+                    cl = (il0 + g) % nt
+                    cc = (ci * ny + cj) * nt + cl
+                    n_touched = _touch(cc, mark, touched, n_touched)
+                    buf[cc] += v * (w_a * w_b * w_g)
+    return n_touched
+
+
+def move_reference(a3, dx, dy, dl):
+    """Dense numpy reference of :func:`move_scatter` on an (N_x, N_y, N_θ) array."""
+    nx, ny, nt = a3.shape
+    out = np.zeros_like(a3, dtype=np.float64)
+    for l in range(nt):
+        layer = a3[:, :, l].astype(np.float64)
+        ix, fx = int(np.floor(dx[l])), dx[l] - np.floor(dx[l])
+        iy, fy = int(np.floor(dy[l])), dy[l] - np.floor(dy[l])
+        sh = ((1 - fx) * (1 - fy) * np.roll(layer, (ix, iy), (0, 1))
+              + fx * (1 - fy) * np.roll(layer, (ix + 1, iy), (0, 1))
+              + (1 - fx) * fy * np.roll(layer, (ix, iy + 1), (0, 1))
+              + fx * fy * np.roll(layer, (ix + 1, iy + 1), (0, 1)))
+        il, fl = int(np.floor(dl)), dl - np.floor(dl)
+        out[:, :, (l + il) % nt] += (1 - fl) * sh
+        out[:, :, (l + il + 1) % nt] += fl * sh
+    return out
+
+
+@njit(nogil=True, cache=True)
+def inject_scan(energy, buf, mark, touched, n_touched):
+    """buf += energy (dense, flat) over its non-zero entries, listing new cells."""
+    for c in range(energy.shape[0]):
+        e = energy[c]
+        if e != 0.0:
+            n_touched = _touch(c, mark, touched, n_touched)
+            buf[c] += e
+    return n_touched
+
+
+@njit(nogil=True, cache=True)
+def excite_scatter(buf, mark, touched, n_t, nx, ny, nt, ex, ey, et, rx, ry, rt, buf2, mark2, touched2):
+    """b = K_e ⊛ buf over the touched cells (truncated separable kernel), into
+    buf2; buf and mark are cleared. Returns the count of cells of buf2."""
+    n2 = 0
+    for k in range(n_t):
+        c = touched[k]
+        v = buf[c]
+        buf[c] = 0.0
+        mark[c] = False
+        l = c % nt
+        ij = c // nt
+        j = ij % ny
+        i = ij // ny
+        for di in range(-rx, rx + 1):
+            wi = ex[(di + nx) % nx]
+            ci = (i + di) % nx
+            for dj in range(-ry, ry + 1):
+                wj = wi * ey[(dj + ny) % ny]
+                cj = (j + dj) % ny
+                for dk in range(-rt, rt + 1):
+                    w = wj * et[(dk + nt) % nt]
+                    if w == 0.0:
+                        continue
+                    cc = (ci * ny + cj) * nt + (l + dk) % nt
+                    n2 = _touch(cc, mark2, touched2, n2)
+                    buf2[cc] += v * w
+    return n2
+
+
+@njit(nogil=True, cache=True)
+def _compress(coord, n, where, occ):
+    """Occupied coordinates of one axis: occ[:m] sorted, where[v] = rank (−1 if free)."""
+    for v in range(n):
+        where[v] = -1
+    for k in range(coord.shape[0]):
+        where[coord[k]] = 0
+    m = 0
+    for v in range(n):
+        if where[v] == 0:
+            where[v] = m
+            occ[m] = v
+            m += 1
+    return m
+
+
+@njit(nogil=True, cache=True)
+def compressed_cost(touched, n_t, nx, ny, nt, pos, wx, wy, wt, ox, oy, ot):
+    """Decode the touched cells into pos and compress each axis; returns the
+    multiply–adds of the separable convolution on the occupied grid."""
+    for k in range(n_t):
+        c = touched[k]
+        ij = c // nt
+        pos[k, 0] = ij // ny
+        pos[k, 1] = ij % ny
+        pos[k, 2] = c % nt
+    mx = _compress(pos[:n_t, 0], nx, wx, ox)
+    my = _compress(pos[:n_t, 1], ny, wy, oy)
+    mt = _compress(pos[:n_t, 2], nt, wt, ot)
+    return mx, my, mt
+
+
+@njit(nogil=True, cache=True)
+def inhibit_normalise_sparse(buf, mark, touched, n_t, nx, ny, nt, kx, ky, kt, lam, cutoff,
+                             act, idx, pos, wx, wy, wt, ox, oy, ot, mx, my, mt):
+    """a = [b − λ K_i ⊛ b]⁺ at the touched cells, then normalise to 1, cut off
+    below ``cutoff``, renormalise; writes act (dense) and idx, clears buf and mark;
+    returns the number of active cells.
+
+    K_i ⊛ b is exact but evaluated only on the grid of occupied coordinates
+    (the product of the occupied x, y and θ values, from :func:`compressed_cost`):
+    b is zero elsewhere and the result is only needed at the touched cells, so
+    the separable convolution runs on an |X|×|Y|×|Θ| array — a few hundred
+    cells for one packet instead of the whole torus."""
+    B = np.zeros((mx, my, mt))
+    for k in range(n_t):
+        B[wx[pos[k, 0]], wy[pos[k, 1]], wt[pos[k, 2]]] = buf[touched[k]]
+    T1 = np.zeros((mx, my, mt))
+    for a in range(mx):
+        for a2 in range(mx):
+            d = ox[a] - ox[a2]
+            if d < 0:
+                d += nx
+            w = kx[d]
+            for b in range(my):
+                for c in range(mt):
+                    T1[a, b, c] += w * B[a2, b, c]
+    T2 = np.zeros((mx, my, mt))
+    for b in range(my):
+        for b2 in range(my):
+            d = oy[b] - oy[b2]
+            if d < 0:
+                d += ny
+            w = ky[d]
+            for a in range(mx):
+                for c in range(mt):
+                    T2[a, b, c] += w * T1[a, b2, c]
+    total = 0.0
+    for k in range(n_t):
+        a = wx[pos[k, 0]]
+        b = wy[pos[k, 1]]
+        c = wt[pos[k, 2]]
+        s = 0.0
+        for c2 in range(mt):
+            d = ot[c] - ot[c2]
+            if d < 0:
+                d += nt
+            s += kt[d] * T2[a, b, c2]
+        cell = touched[k]
+        v = buf[cell] - lam * s
+        buf[cell] = 0.0
+        mark[cell] = False
+        if v < 0.0:
+            v = 0.0
+        act[cell] = v
+        total += v
+    return _normalise_cut(act, touched, n_t, total, cutoff, idx)
+
+
+@njit(nogil=True, cache=True)
+def _normalise_cut(act, cells, n, total, cutoff, idx):
+    if total <= 0.0:
+        for k in range(n):
+            act[cells[k]] = 0.0
+        return 0
+    inv = 1.0 / total
+    total2 = 0.0
+    n_act = 0
+    for k in range(n):
+        c = cells[k]
+        a = act[c] * inv
+        if a < cutoff:
+            a = 0.0
+        act[c] = a
+        if a > 0.0:
+            idx[n_act] = c
+            n_act += 1
+            total2 += a
+    if total2 > 0.0:
+        inv2 = 1.0 / total2
+        for k in range(n_act):
+            act[idx[k]] *= inv2
+    return n_act
+
+
+@njit(nogil=True, cache=True)
+def gather_dense(buf, mark, touched, n_t, out):
+    """out (float32, flat) = buf; buf and mark cleared at the touched cells."""
+    out[:] = 0.0
+    for k in range(n_t):
+        c = touched[k]
+        out[c] = buf[c]
+        buf[c] = 0.0
+        mark[c] = False
+
+
+@njit(nogil=True, cache=True)
+def rectify_dense(b, inh, lam, act, cells):
+    """act = [b − λ·inh]⁺ over the whole torus (flat); lists the positive cells
+    in ``cells``; returns (count, sum)."""
+    n = 0
+    total = 0.0
+    for c in range(b.shape[0]):
+        a = b[c] - lam * inh[c]
+        if a > 0.0:
+            act[c] = a
+            cells[n] = c
+            n += 1
+            total += a
+        else:
+            act[c] = 0.0
+    return n, total
+
+
+def dynamics_reference(b3, kernels: Kernels, lam: float, cutoff: float) -> np.ndarray:
+    """Dense float64 reference of the whole attractor step on an (N_x, N_y, N_θ)
+    array (direct circular convolution through numpy's FFT)."""
+    b3 = np.asarray(b3, np.float64)
+    ke = kernels.dense(kernels.ex)
+    ki = kernels.dense(kernels.inh)
+    b = np.real(np.fft.ifftn(np.fft.fftn(b3) * np.fft.fftn(ke)))
+    inh = np.real(np.fft.ifftn(np.fft.fftn(b) * np.fft.fftn(ki)))
+    a = np.maximum(b - lam * inh, 0.0)
+    if a.sum() <= 0:
+        return np.zeros_like(a)
+    a /= a.sum()
+    a[a < cutoff] = 0.0
+    return a / a.sum() if a.sum() > 0 else a
+
+
+@njit(nogil=True, cache=True)
+def top_fraction(act, idx, n_act, k, order_buf):
+    """Indices of the k most active of the active cells (k ≤ n_act), by a
+    partial selection sort over n_act ≤ a few thousand values (ties: lower
+    list position first)."""
+    vals = np.empty(n_act)
+    for m in range(n_act):
+        vals[m] = act[idx[m]]
+    order = np.argsort(-vals, kind="mergesort")
+    for m in range(k):
+        order_buf[m] = idx[order[m]]
+    return k
+
+
+@njit(nogil=True, cache=True)
+def decode_pose(act, idx, n_act, nx, ny, nt, window):
+    """Sub-cell (i, j, l) of the strongest packet: the activity-weighted mean of
+    the wrapped offsets of the active cells within ``window`` cells (x, y) and
+    window/3 layers of the most active cell. Returns (-1, -1, -1) when empty."""
+    out = np.full(3, -1.0)
+    if n_act == 0:
+        return out
+    best = idx[0]
+    for k in range(n_act):
+        if act[idx[k]] > act[best]:
+            best = idx[k]
+    bl = best % nt
+    bij = best // nt
+    bj = bij % ny
+    bi = bij // ny
+    wl = max(1, window // 3)
+    sx = 0.0
+    sy = 0.0
+    sl = 0.0
+    sw = 0.0
+    for k in range(n_act):
+        c = idx[k]
+        l = c % nt
+        ij = c // nt
+        j = ij % ny
+        i = ij // ny
+        oi = (i - bi + nx // 2) % nx - nx // 2
+        oj = (j - bj + ny // 2) % ny - ny // 2
+        ol = (l - bl + nt // 2) % nt - nt // 2
+        if abs(oi) <= window and abs(oj) <= window and abs(ol) <= wl:
+            w = act[c]
+            sx += w * oi
+            sy += w * oj
+            sl += w * ol
+            sw += w
+    out[0] = (bi + sx / sw) % nx
+    out[1] = (bj + sy / sw) % ny
+    out[2] = (bl + sl / sw) % nt
+    return out
+
+
+# -------------------------------------------------------------- the network
+class GridCellNetwork:
+    """The (x, y, θ) grid-cell attractor of the paper, with its three functions
+    ``move``, ``inject_energy`` (``injectEnergy(e, m)``) and ``run_dynamics``
+    (``runAttractorDynamics()``), plus ``step`` = move → inject → dynamics and
+    the binary encoding ``code_indices`` (top t_GCN % of the active cells).
+
+    State: the dense activity ``act`` (flat float32, N_x·N_y·N_θ) and the list of
+    its non-zero cells ``idx[:n_act]``."""
+
+    def __init__(self, shape=(100, 100, 18), cell_size=(0.5, 0.5), sigma_exc=(0.001, 0.001, 0.001),
+                 sigma_inh=(7.0, 7.0, 2.5), inhibition=1.0, cutoff=0.001, sparse_max=2_000_000):
+        self.shape = tuple(int(s) for s in shape)
+        self.n = int(np.prod(self.shape))
+        self.cell_size = (float(cell_size[0]), float(cell_size[1]))
+        self.k = Kernels(self.shape, sigma_exc, sigma_inh)
+        self.lam = float(inhibition)
+        self.cutoff = float(cutoff)
+        self.sparse_max = int(sparse_max)
+        n = self.n
+        self.act = np.zeros(n, np.float64)
+        self.idx = np.zeros(n, np.int64)
+        self.n_act = 0
+        # scratch (not state): accumulation buffers cleared after every use
+        self._buf = np.zeros(n, np.float64)
+        self._buf2 = np.zeros(n, np.float64)
+        self._mark = np.zeros(n, np.bool_)
+        self._mark2 = np.zeros(n, np.bool_)
+        self._touched = np.zeros(n, np.int64)
+        self._touched2 = np.zeros(n, np.int64)
+        self._n_touched = 0
+        self._pos = np.zeros((n, 3), np.int64)
+        self._where = [np.zeros(m, np.int64) for m in self.shape]
+        self._occ = [np.zeros(m, np.int64) for m in self.shape]
+        #: work (multiply–adds) above which the dense FFT path is cheaper
+        self.sparse_max = int(sparse_max)
+        self._dense_b = np.zeros(self.shape, np.float32)
+        self.last_path = "sparse"
+
+    # ---------------------------------------------------------------- api
+    def reset(self, cell=(0.0, 0.0, 0.0)):
+        """One packet of mass 1 at the (fractional) cell (i, j, l), split trilinearly."""
+        self.act[self.idx[:self.n_act]] = 0.0
+        self.n_act = 0
+        c0 = np.zeros(1, np.int64)
+        a0 = np.zeros(self.n, np.float64)
+        a0[0] = 1.0
+        nt = self.shape[2]
+        dxs = np.full(nt, float(cell[0]))
+        dys = np.full(nt, float(cell[1]))
+        n_t = move_scatter(a0, c0, 1, *self.shape, dxs, dys, float(cell[2]),
+                           self._buf, self._mark, self._touched, 0)
+        self._n_touched = n_t
+        self._commit_buffer()
+
+    def _commit_buffer(self):
+        """Move the touched buffer into the state without dynamics."""
+        cells = self._touched[:self._n_touched]
+        self.act[cells] = self._buf[cells]
+        self._buf[cells] = 0.0
+        self._mark[cells] = False
+        nz = cells[self.act[cells] > 0]
+        self.idx[:nz.size] = nz
+        self.n_act = int(nz.size)
+        self._n_touched = 0
+
+    def move(self, x, y, theta):
+        """Shift the activity by a robot-frame motion (x′, y′ m, θ′ rad) into the
+        work buffer (call :meth:`run_dynamics` or :meth:`step` to settle)."""
+        dxs, dys, dl = layer_shifts(x, y, theta, self.shape[2], *self.cell_size)
+        self._n_touched = move_scatter(self.act, self.idx, self.n_act, *self.shape, dxs, dys, float(dl),
+                                       self._buf, self._mark, self._touched, self._n_touched)
+        self.n_act = 0
+
+    def _ensure_in_buffer(self):
+        if self.n_act:      # state not yet moved into the buffer: a zero move does it
+            self.move(0.0, 0.0, 0.0)
+
+    def inject_energy(self, e, m):
+        """injectEnergy(e, m): add energy e to the activity of cell m (flat index)."""
+        self._ensure_in_buffer()
+        m = int(m)
+        if not self._mark[m]:
+            self._mark[m] = True
+            self._touched[self._n_touched] = m
+            self._n_touched += 1
+        self._buf[m] += e
+
+    def inject_dense(self, energy):
+        """E_m added to every cell m (a dense flat array, e.g. from eq. 3)."""
+        self._ensure_in_buffer()
+        self._n_touched = inject_scan(np.asarray(energy).reshape(-1), self._buf, self._mark,
+                                      self._touched, self._n_touched)
+
+    def run_dynamics(self):
+        """runAttractorDynamics(): excitation, inhibition, normalisation, cut-off."""
+        self._ensure_in_buffer()
+        nx, ny, nt = self.shape
+        n_t = self._n_touched
+        self._n_touched = 0
+        if n_t == 0:
+            self.n_act = 0
+            return
+        k = self.k
+        buf, mark, touched = self._buf, self._mark, self._touched
+        if not k.identity_exc and n_t * int(np.prod(2 * k.exc_radius + 1)) <= self.sparse_max:
+            rx, ry, rt = (int(r) for r in k.exc_radius)
+            n_t = excite_scatter(buf, mark, touched, n_t, nx, ny, nt, *k.ex, rx, ry, rt,
+                                 self._buf2, self._mark2, self._touched2)
+            buf, mark, touched = self._buf2, self._mark2, self._touched2
+        mx, my, mt = compressed_cost(touched, n_t, nx, ny, nt, self._pos, *self._where, *self._occ)
+        if mx * my * mt * (mx + my + mt) <= self.sparse_max:
+            self.last_path = "sparse"
+            self.n_act = inhibit_normalise_sparse(buf, mark, touched, n_t, nx, ny, nt, *k.inh, self.lam,
+                                                  self.cutoff, self.act, self.idx, self._pos,
+                                                  *self._where, *self._occ, mx, my, mt)
+        else:
+            self.last_path = "dense"
+            self.n_act = self._dense(buf, mark, touched, n_t)
+
+    def _dense(self, buf, mark, touched, n_t):
+        k = self.k
+        b3 = self._dense_b
+        gather_dense(buf, mark, touched, n_t, b3.reshape(-1))
+        if not k.identity_exc:
+            f = _fft().rfftn(b3, overwrite_x=False)
+            f *= k.fft_exc
+            b3[...] = _fft().irfftn(f, s=self.shape, overwrite_x=True)
+        f = _fft().rfftn(b3)
+        f *= k.fft_inh
+        inh = _fft().irfftn(f, s=self.shape, overwrite_x=True)
+        n, total = rectify_dense(b3.reshape(-1), inh.reshape(-1), self.lam, self.act, self._touched2)
+        return _normalise_cut(self.act, self._touched2, n, total, self.cutoff, self.idx)
+
+    def step(self, motion=None, energy=None):
+        """move (if ``motion`` = (x′, y′, θ′)) → inject (dense ``energy``) → dynamics."""
+        if motion is not None:
+            self.move(*motion)
+        if energy is not None:
+            self.inject_dense(energy)
+        self.run_dynamics()
+
+    # ----------------------------------------------------------- readouts
+    def activity(self) -> np.ndarray:
+        return self.act.reshape(self.shape)
+
+    def code_indices(self, percent: float) -> np.ndarray:
+        """Binary encoding (section V-A): the t_GCN % most active of the active
+        cells (activation > 0), at least one when any cell is active."""
+        if self.n_act == 0:
+            return np.zeros(0, np.int64)
+        k = max(1, int(math.ceil(percent / 100.0 * self.n_act)))
+        out = np.empty(k, np.int64)
+        top_fraction(self.act, self.idx, self.n_act, k, out)
+        return out
+
+    def decode(self, window: int = 8) -> np.ndarray:
+        """(x m, y m, θ rad) of the strongest packet, wrapped in the network's frame."""
+        i, j, l = decode_pose(self.act, self.idx, self.n_act, *self.shape, window)
+        if i < 0:
+            return np.full(3, np.nan)
+        return np.array([i * self.cell_size[0], j * self.cell_size[1], l * 2 * np.pi / self.shape[2]])
+
+    def connection_bytes(self) -> int:
+        return self.act.nbytes + self.idx.nbytes
+
+
+__all__ = ["GridCellNetwork", "Kernels", "layer_shifts", "move_scatter", "move_reference", "inject_scan",
+           "excite_scatter", "inhibit_normalise_sparse", "rectify_dense", "gather_dense", "compressed_cost", "dynamics_reference", "top_fraction",
+           "decode_pose", "wrapped_gaussian_table", "excitation_radius"]

@@ -1,0 +1,171 @@
+"""``entorhinal.grid_cells``: the conjunctive grid-cell network (GCN) of
+``../shared/papers/003_f315cfbc06222fac.txt`` section IV-B and V-A, as a group."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from neurosim import BuildError, Group, Input, Param, Port, register_group
+
+from .attractor import GridCellNetwork
+
+
+@register_group("entorhinal.grid_cells")
+class GridCells(Group):
+    """Grid-cell network: an (x, y, θ) continuous attractor with wrap-around.
+
+    move(x′, y′, θ′): layer l (orientation φ_l = l·360°/N_θ) shifts by
+        (x′ cos φ_l − y′ sin φ_l, x′ sin φ_l + y′ cos φ_l) / cell size, then all layers by θ′ / (360°/N_θ)
+    injectEnergy(e, m): a_m ← a_m + e   (the ``energy`` role, e.g. eq. 3 of the minicolumns)
+    runAttractorDynamics(): b = K_e ⊛ a;  a = [b − λ K_i ⊛ b]⁺;  a ← a/Σa;  a_c < 0.001 → 0;  a ← a/Σa
+    binary code (sec. V-A): I_GCN,m = 1 for the t_GCN % most active of the active cells (a_m > 0)
+
+    ``../shared/papers/003_f315cfbc06222fac.txt`` section IV-B (100×100×18 cells of
+    0.5 m × 0.5 m × 20°, σ_e = 0.001 cell, σ_i = (7, 7, 2.5) cells, cut-off 0.001)
+    and V-A (t_GCN = 10 %). One step is move (the ``motion`` input) → injection →
+    dynamics. The dynamics run on the sparse set of active cells (exact separable
+    convolution on the grid of occupied coordinates) and fall back to a dense FFT
+    when that would cost more than ``sparse_work`` multiply–adds. Kernels in
+    :mod:`groups.entorhinal.attractor`.
+
+    Choices (the paper is silent): the inhibition gain λ (default 1, both kernels
+    normalised to sum 1); fractional shifts split trilinearly between cells (as
+    RatSLAM's pose cells); the network starts with one packet at ``start``.
+    ``motion`` takes (Δs, Δθ) — a unicycle's forward step and turn, e.g.
+    ``io.tuc_log.delta`` / ``io.nordland.delta`` — or (x′, y′, θ′); m and rad
+    (with ``motion_dt`` > 0, velocities such as ``io.robot.odometry``, times dt).
+    Outputs: ``out`` the activity (N_x, N_y, N_θ); ``code`` the binary encoding
+    (flat bool); ``pose`` the strongest packet (x m, y m, θ rad) in the network's
+    wrapped frame; ``n_active`` the active cells.
+    """
+
+    params = {
+        "cell_size": Param([0.5, 0.5], list, item=float, length=2, low=0, open_low=True, unit="m",
+                           doc="extent of one cell along x and y"),
+        "sigma_exc": Param([0.001, 0.001, 0.001], list, item=float, length=3, low=0, open_low=True,
+                           unit="cells", doc="σ of the local excitatory Gaussian (x, y, θ)"),
+        "sigma_inh": Param([7.0, 7.0, 2.5], list, item=float, length=3, low=0, open_low=True,
+                           unit="cells", doc="σ of the inhibitory Gaussian (x, y, θ)"),
+        "inhibition": Param(1.0, float, low=0, doc="gain λ of the inhibition (kernels normalised to sum 1)"),
+        "cutoff": Param(0.001, float, low=0, high=1, open_high=True,
+                        doc="activities below this (after normalisation to sum 1) are set to 0"),
+        "top_percent": Param(10.0, float, low=0, high=100, open_low=True, unit="%",
+                             doc="t_GCN: share of the active cells set to 1 in the binary code"),
+        "start": Param([0.0, 0.0, 0.0], list, item=float, length=3, unit="cells",
+                       doc="(i, j, l) of the initial packet (fractional cells)"),
+        "sparse_work": Param(2_000_000, int, low=0,
+                             doc="multiply–adds of the sparse path above which the dense FFT path runs"),
+        "motion_dt": Param(0.0, float, low=0, unit="s",
+                           doc="0: the motion input is a displacement; > 0: a velocity, times this step"),
+        "decode_window": Param(8, int, low=1, unit="cells", doc="half-width of the window of the pose read-out"),
+    }
+    roles = {
+        "motion": Input(dtype="number", doc="(Δs m, Δθ rad) or (x′ m, y′ m, θ′ rad) since the last step"),
+        "energy": Input(multiple=True, dtype="number",
+                        doc="energy E_m per cell (flat, N_x·N_y·N_θ), e.g. neocortex.minicolumns.energy"),
+    }
+    default_size = (100, 100, 18)
+    state = ("act", "idx", "n_act", "code_prev", "out_prev")
+
+    def setup(self, inputs):
+        if self.shape is None or len(self.shape) != 3:
+            raise BuildError(f"group '{self.name}' (entorhinal.grid_cells): size must be [N_x, N_y, N_θ], "
+                             f"got {self.shape}")
+        for info in inputs.get("motion", []):
+            if info.shape is not None and int(np.prod(info.shape)) not in (2, 3):
+                raise BuildError(f"group '{self.name}': role 'motion' from '{info.source}' has shape {info.shape};"
+                                 f" expected (Δs, Δθ) or (x′, y′, θ′)")
+        n = self.n
+        for info in inputs.get("energy", []):
+            if info.shape is not None and int(np.prod(info.shape)) != n:
+                raise BuildError(f"group '{self.name}': role 'energy' from '{info.source}' has "
+                                 f"{int(np.prod(info.shape))} values; expected one per grid cell ({n})")
+        p = self.p
+        self.net = GridCellNetwork(self.shape, p.cell_size, p.sigma_exc, p.sigma_inh, p.inhibition,
+                                   p.cutoff, p.sparse_work)
+        self.net.reset(p.start)
+        self.code_prev = np.zeros(0, np.int64)   # cells set in the outputs (cleared sparsely)
+        self.out_prev = np.zeros(0, np.int64)
+        return {"out": Port(self.shape, np.float32, "grid-cell activity (sum 1)"),
+                "code": Port((n,), np.bool_, "binary encoding I_GCN (top t_GCN % of the active cells)"),
+                "pose": Port((3,), np.float32, "x m, y m, θ rad of the strongest packet (wrapped)"),
+                "n_active": Port((1,), np.int64, "active cells")}
+
+    # the network object holds the arrays; expose them as the group's state
+    @property
+    def act(self):
+        return self.net.act
+
+    @property
+    def idx(self):
+        return self.net.idx
+
+    @property
+    def n_act(self):
+        return self.net.n_act
+
+    def get_state(self):
+        n = self.net.n_act
+        return {"act": self.net.act.copy(), "idx": self.net.idx[:n].copy(), "n_act": np.asarray(n, np.int64),
+                "code_prev": self.code_prev.copy(), "out_prev": self.out_prev.copy()}
+
+    def set_state(self, state):
+        if state["act"].shape != self.net.act.shape:
+            raise BuildError(f"group '{self.name}': checkpoint activity has {state['act'].size} cells, "
+                             f"the network {self.net.act.size}")
+        np.copyto(self.net.act, state["act"])
+        n = int(state["n_act"])
+        self.net.idx[:n] = state["idx"]
+        self.net.n_act = n
+        self.code_prev = np.asarray(state["code_prev"], np.int64).copy()
+        self.out_prev = np.asarray(state["out_prev"], np.int64).copy()
+
+    def init(self):
+        self._write_outputs()
+
+    def step(self):
+        motion = None
+        if self.has_input("motion"):
+            m = np.asarray(self.x("motion"), np.float64).reshape(-1)
+            if self.p.motion_dt > 0:
+                m = m * self.p.motion_dt
+            motion = (m[0], 0.0, m[1]) if m.size == 2 else (m[0], m[1], m[2])
+        net = self.net
+        if motion is not None:
+            net.move(*motion)
+        for link in self.inputs.get("energy", ()):
+            net.inject_dense(link.x)
+        net.run_dynamics()
+        self._write_outputs()
+
+    def _write_outputs(self):
+        net = self.net
+        # only the cells that were or are active change: never a pass over the whole torus
+        out = self.out["out"].reshape(-1)
+        out[self.out_prev] = 0.0
+        cur = net.idx[:net.n_act].copy()
+        out[cur] = net.act[cur]
+        self.out_prev = cur
+        code = self.out["code"]
+        code[self.code_prev] = False
+        top = net.code_indices(self.p.top_percent)
+        code[top] = True
+        self.code_prev = top
+        self.out["pose"][:] = net.decode(self.p.decode_window)
+        self.out["n_active"][0] = net.n_act
+
+    @classmethod
+    def example_size(cls):
+        return (20, 20, 6)
+
+    @classmethod
+    def example_params(cls, tmp_path):
+        return {"start": [5.0, 5.0, 1.0], "sigma_inh": [2.0, 2.0, 1.0], "cell_size": [0.5, 0.5]}
+
+    @classmethod
+    def example_inputs(cls, params, rng):
+        return {"motion": [np.array([0.3, 0.1], np.float32)]}
+
+
+__all__ = ["GridCells"]

@@ -1,0 +1,500 @@
+"""The minicolumn network (MCN) of ``../shared/papers/003_f315cfbc06222fac.txt``
+sections III and V, as array kernels.
+
+Spatial pooler (one-shot feed-forward connections):
+    o_j = |F_j ∩ I| / |F_j|,  column j active iff o_j ≥ θ; at most k_max active (highest o_j)
+    if fewer than k_min are active: k_min − #active new columns, each with F_j a random
+    subset of (at most) n_conn of the currently active input bits (then active)
+Temporal memory (cells c_{i,j}, i < n_cells):
+    predicted p_{i,j}: PLC — ∃ active cell a of t−1 with (a, c_{i,j}) ∈ P_L ("a cell becomes
+                       predicted if at least one of its predictive connections becomes active");
+                       PSIC (eq. 1) — ∃ m: I_GCN,m ∧ (I_GCN,m, c_{i,j}) ∈ P
+    active column with predicted cells: those cells are active and winners;
+    without: bursting — all cells active, one winner, the cell with the fewest
+    forward predictions (out-going PLCs; with PSICs: the fewest PSICs), lowest index on ties
+    PLC learning: P_L ∪= {(w, w′) : w winner at t−1, w′ winner at t}
+    PSIC learning (eq. 2): P ∪= {(I_GCN,m, w) : I_GCN,m ∧ w winner of a bursting column}
+    energy (eq. 3): E_m = s · Σ_{i,j} a_{i,j} ∧ (I_GCN,m, c_{i,j}) ∈ P, counting only
+    connections older than t_cooldown steps
+Place descriptor: the winner cells; overlap score(D¹, D²) = 2⟨D¹, D²⟩ / (ΣD¹ + ΣD²).
+
+Storage (arrays, never Python lists; everything grows by doubling, so memory is
+linear in the columns and connections learned):
+- feed-forward connections: one packed bitset row per column, ``ff_bits``
+  (capacity × ⌈|I|/64⌉ uint64) — 1 KiB per column for an 8,192-bit input, less
+  than 800 int16 indices, and the overlap is a popcount of AND-ed words;
+- PLCs: an edge pool ``plc_dst``/``plc_next`` chained from ``plc_head[cell]``
+  (adjacency lists in arrays), plus ``out_deg[cell]``;
+- PSICs: an edge pool (``ps_src`` bit, ``ps_dst`` cell, ``ps_t`` creation step)
+  chained both from the GCN bit (prediction) and from the cell (energy).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+_M1 = np.uint64(0x5555555555555555)
+_M2 = np.uint64(0x3333333333333333)
+_M4 = np.uint64(0x0F0F0F0F0F0F0F0F)
+_H01 = np.uint64(0x0101010101010101)
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _popcount(x):
+    x = x - ((x >> np.uint64(1)) & _M1)
+    x = (x & _M2) + ((x >> np.uint64(2)) & _M2)
+    x = (x + (x >> np.uint64(4))) & _M4
+    return (x * _H01) >> np.uint64(56)
+
+
+@njit(nogil=True, cache=True)
+def pack_bits(x, words):
+    """Pack a bool vector into uint64 words (bit b of word w = x[64w + b])."""
+    for w in range(words.shape[0]):
+        words[w] = np.uint64(0)
+    for b in range(x.shape[0]):
+        if x[b]:
+            words[b >> 6] |= np.uint64(1) << np.uint64(b & 63)
+
+
+@njit(nogil=True, cache=True)
+def overlap_kernel(ff_bits, ff_count, n_cols, words, theta, cand, score):
+    """Candidates o_j ≥ θ: their indices in cand, o_j in score; returns the count."""
+    n = 0
+    nw = words.shape[0]
+    for j in range(n_cols):
+        c = np.uint64(0)
+        for w in range(nw):
+            c += _popcount(ff_bits[j, w] & words[w])
+        o = np.float64(c) / ff_count[j]
+        if o >= theta:
+            cand[n] = j
+            score[n] = o
+            n += 1
+    return n
+
+
+def overlap_reference(ff_index_sets, x, theta):
+    """numpy reference: o_j for each column given as an index array, and the active mask."""
+    o = np.array([x[s].sum() / s.size for s in ff_index_sets])
+    return o, o >= theta
+
+
+@njit(nogil=True, cache=True)
+def new_columns(ff_bits, ff_count, n_cols, active_bits, n_conn, u):
+    """Columns n_cols … n_cols+len(u)−1, each from n_conn of the active bits
+    drawn without replacement (partial Fisher–Yates with the uniforms u)."""
+    n_act = active_bits.shape[0]
+    pool = active_bits.copy()
+    for r in range(u.shape[0]):
+        j = n_cols + r
+        for w in range(ff_bits.shape[1]):
+            ff_bits[j, w] = np.uint64(0)
+        for k in range(n_conn):
+            s = k + int(u[r, k] * (n_act - k))
+            if s >= n_act:
+                s = n_act - 1
+            t = pool[k]
+            pool[k] = pool[s]
+            pool[s] = t
+            b = pool[k]
+            ff_bits[j, b >> 6] |= np.uint64(1) << np.uint64(b & 63)
+        ff_count[j] = n_conn
+    return n_cols + u.shape[0]
+
+
+@njit(nogil=True, cache=True)
+def predict_plc(prev_act, n_prev, plc_head, plc_next, plc_dst, pred, pred_list):
+    """Mark the cells predicted by the active cells of t−1; returns the count."""
+    n = 0
+    for k in range(n_prev):
+        e = plc_head[prev_act[k]]
+        while e >= 0:
+            c = plc_dst[e]
+            if not pred[c]:
+                pred[c] = True
+                pred_list[n] = c
+                n += 1
+            e = plc_next[e]
+    return n
+
+
+@njit(nogil=True, cache=True)
+def predict_psic(code_idx, ps_head_fwd, ps_next_fwd, ps_dst, pred, pred_list):
+    """Eq. 1: mark the cells with a PSIC from an active GCN bit; returns the count."""
+    n = 0
+    for k in range(code_idx.shape[0]):
+        e = ps_head_fwd[code_idx[k]]
+        while e >= 0:
+            c = ps_dst[e]
+            if not pred[c]:
+                pred[c] = True
+                pred_list[n] = c
+                n += 1
+            e = ps_next_fwd[e]
+    return n
+
+
+@njit(nogil=True, cache=True)
+def activate(cols, n_active_cols, n_cells, pred, fewest, winners, burst_win, active_cells):
+    """Cell states of the active columns. Returns (n_winners, n_bursting,
+    n_active_cells); winners of bursting columns are flagged in burst_win."""
+    nw = 0
+    nb = 0
+    na = 0
+    for k in range(n_active_cols):
+        base = cols[k] * n_cells
+        any_pred = False
+        for i in range(n_cells):
+            if pred[base + i]:
+                any_pred = True
+                winners[nw] = base + i
+                burst_win[nw] = False
+                nw += 1
+                active_cells[na] = base + i
+                na += 1
+        if not any_pred:
+            nb += 1
+            best = base
+            for i in range(n_cells):
+                c = base + i
+                active_cells[na] = c
+                na += 1
+                if fewest[c] < fewest[best]:
+                    best = c
+            winners[nw] = best
+            burst_win[nw] = True
+            nw += 1
+    return nw, nb, na
+
+
+@njit(nogil=True, cache=True)
+def learn_plc(prev_win, n_prev, winners, burst_win, n_win, only_bursting,
+              plc_head, plc_next, plc_dst, out_deg, n_edges, seen):
+    """PLCs from every winner of t−1 to every winner of t (or only those of
+    bursting columns), skipping existing ones. Returns the new edge count."""
+    for k in range(n_prev):
+        u = prev_win[k]
+        e = plc_head[u]
+        while e >= 0:
+            seen[plc_dst[e]] = True
+            e = plc_next[e]
+        for m in range(n_win):
+            v = winners[m]
+            if only_bursting and not burst_win[m]:
+                continue
+            if not seen[v]:
+                plc_dst[n_edges] = v
+                plc_next[n_edges] = plc_head[u]
+                plc_head[u] = n_edges
+                out_deg[u] += 1
+                n_edges += 1
+                seen[v] = True
+        e = plc_head[u]
+        while e >= 0:
+            seen[plc_dst[e]] = False
+            e = plc_next[e]
+    return n_edges
+
+
+@njit(nogil=True, cache=True)
+def learn_psic(code_idx, winners, burst_win, n_win, step, ps_src, ps_dst, ps_t, ps_next_fwd, ps_next_rev,
+               ps_head_fwd, ps_head_rev, ps_deg, n_edges, seen_bit):
+    """Eq. 2: PSICs from every active GCN bit to each winner of a bursting
+    column (existing pairs skipped). Returns the new edge count."""
+    for m in range(n_win):
+        if not burst_win[m]:
+            continue
+        w = winners[m]
+        e = ps_head_rev[w]
+        while e >= 0:
+            seen_bit[ps_src[e]] = True
+            e = ps_next_rev[e]
+        for k in range(code_idx.shape[0]):
+            b = code_idx[k]
+            if seen_bit[b]:
+                continue
+            ps_src[n_edges] = b
+            ps_dst[n_edges] = w
+            ps_t[n_edges] = step
+            ps_next_fwd[n_edges] = ps_head_fwd[b]
+            ps_head_fwd[b] = n_edges
+            ps_next_rev[n_edges] = ps_head_rev[w]
+            ps_head_rev[w] = n_edges
+            ps_deg[w] += 1
+            n_edges += 1
+        e = ps_head_rev[w]
+        while e >= 0:
+            seen_bit[ps_src[e]] = False
+            e = ps_next_rev[e]
+    return n_edges
+
+
+@njit(nogil=True, cache=True)
+def energy_kernel(active_cells, n_act, ps_head_rev, ps_next_rev, ps_src, ps_t, step, cooldown, s,
+                  energy, touched, n_touched):
+    """Eq. 3 with the cooldown: energy[m] += s for every PSIC (m → a) of an
+    active cell a created at least ``cooldown`` steps ago."""
+    for k in range(n_act):
+        e = ps_head_rev[active_cells[k]]
+        while e >= 0:
+            if step - ps_t[e] >= cooldown:
+                m = ps_src[e]
+                if energy[m] == 0.0:
+                    touched[n_touched] = m
+                    n_touched += 1
+                energy[m] += s
+            e = ps_next_rev[e]
+    return n_touched
+
+
+def overlap_score(A, B=None):
+    """S_ij = 2 |D_i ∩ D_j| / (|D_i| + |D_j|) for binary descriptors given as
+    scipy.sparse CSR rows (or dense bool arrays)."""
+    import scipy.sparse as sp
+    A = sp.csr_matrix(A, dtype=np.float32)
+    B = A if B is None else sp.csr_matrix(B, dtype=np.float32)
+    inter = (A @ B.T).toarray()
+    na = np.asarray(A.sum(1)).ravel()
+    nb = np.asarray(B.sum(1)).ravel()
+    den = na[:, None] + nb[None, :]
+    return np.where(den > 0, 2 * inter / np.maximum(den, 1), 0.0)
+
+
+def descriptors_to_csr(winner_rows, n_cells_total):
+    """CSR binary matrix from a list of winner-cell index arrays (one per step)."""
+    import scipy.sparse as sp
+    indptr = np.zeros(len(winner_rows) + 1, np.int64)
+    indptr[1:] = np.cumsum([len(r) for r in winner_rows])
+    idx = np.concatenate([np.asarray(r, np.int64) for r in winner_rows]) if winner_rows else np.zeros(0, np.int64)
+    return sp.csr_matrix((np.ones(idx.size, np.float32), idx, indptr), shape=(len(winner_rows), n_cells_total))
+
+
+def _grow(a, n, fill=0):
+    """a with its first axis grown to at least n (doubling), new entries = fill."""
+    if a.shape[0] >= n:
+        return a
+    cap = max(n, 2 * a.shape[0], 16)
+    out = np.full((cap,) + a.shape[1:], fill, a.dtype)
+    out[:a.shape[0]] = a
+    return out
+
+
+class MinicolumnNetwork:
+    """One MCN (``prediction`` = 'lateral' for PLCs, 'sensory' for PSICs from a
+    binary GCN code, 'none'): call :meth:`compute` once per frame."""
+
+    STATE = ("n_cols", "ff_bits", "ff_count", "n_plc", "plc_head", "plc_next", "plc_dst", "out_deg",
+             "n_ps", "ps_src", "ps_dst", "ps_t", "ps_next_fwd", "ps_next_rev", "ps_head_fwd", "ps_head_rev",
+             "ps_deg", "prev_win", "n_prev", "prev_act", "n_prev_act", "t")
+
+    def __init__(self, n_input, k_max=100, k_min=50, n_conn=800, n_cells=32, theta=0.55,
+                 prediction="lateral", plc_learning="all", n_gcn=0, energy_scale=1e-4, cooldown=5,
+                 initial_columns=1024):
+        self.n_input = int(n_input)
+        self.k_max, self.k_min, self.n_conn, self.n_cells = int(k_max), int(k_min), int(n_conn), int(n_cells)
+        self.theta = float(theta)
+        self.prediction = prediction
+        self.only_bursting = plc_learning == "bursting"
+        self.n_gcn = int(n_gcn)
+        self.energy_scale = float(energy_scale)
+        self.cooldown = int(cooldown)
+        self.n_words = (self.n_input + 63) // 64
+        cap = int(initial_columns)
+        self.n_cols = 0
+        self.ff_bits = np.zeros((cap, self.n_words), np.uint64)
+        self.ff_count = np.zeros(cap, np.int32)
+        cc = cap * self.n_cells
+        # per-cell arrays of the other prediction mode are not allocated (1 entry)
+        cl, cs = (cc, 1) if prediction != "sensory" else (1, cc)
+        self.n_plc = 0
+        self.plc_head = np.full(cl, -1, np.int32)
+        self.plc_next = np.zeros(0, np.int32)
+        self.plc_dst = np.zeros(0, np.int32)
+        self.out_deg = np.zeros(cl, np.int32)
+        self.n_ps = 0
+        self.ps_src = np.zeros(0, np.int32)
+        self.ps_dst = np.zeros(0, np.int32)
+        self.ps_t = np.zeros(0, np.int32)
+        self.ps_next_fwd = np.zeros(0, np.int32)
+        self.ps_next_rev = np.zeros(0, np.int32)
+        self.ps_head_fwd = np.full(max(self.n_gcn, 1), -1, np.int32)
+        self.ps_head_rev = np.full(cs, -1, np.int32)
+        self.ps_deg = np.zeros(cs, np.int32)
+        w_max = self.k_max * self.n_cells
+        self.prev_win = np.zeros(w_max, np.int32)
+        self.n_prev = 0
+        self.prev_act = np.zeros(w_max, np.int32)
+        self.n_prev_act = 0
+        self.t = 0
+        # scratch
+        self._words = np.zeros(self.n_words, np.uint64)
+        self._cand = np.zeros(cap, np.int64)
+        self._score = np.zeros(cap, np.float64)
+        self._pred = np.zeros(cc, np.bool_)
+        self._seen = np.zeros(cc, np.bool_)
+        self._seen_bit = np.zeros(max(self.n_gcn, 1), np.bool_)
+        self._pred_list = np.zeros(cc, np.int32)
+        self.winners = np.zeros(w_max, np.int32)
+        self.burst_win = np.zeros(w_max, np.bool_)
+        self.active_cells = np.zeros(w_max, np.int32)
+        self.energy = np.zeros(max(self.n_gcn, 1), np.float32)
+        self._energy_idx = np.zeros(max(self.n_gcn, 1), np.int64)
+        self._n_energy = 0
+        # results of the last step
+        self.cols = np.zeros(self.k_max, np.int64)
+        self.n_active_cols = self.n_win = self.n_burst = self.n_active_cells = self.n_new = self.n_pred = 0
+
+    # ------------------------------------------------------------ capacity
+    def _ensure_columns(self, n):
+        if n <= self.ff_bits.shape[0]:
+            return
+        self.ff_bits = _grow(self.ff_bits, n)
+        cap = self.ff_bits.shape[0]
+        self.ff_count = _grow(self.ff_count, cap)
+        self._cand = _grow(self._cand, cap)
+        self._score = _grow(self._score, cap)
+        cc = cap * self.n_cells
+        if self.prediction == "sensory":
+            self.ps_head_rev = _grow(self.ps_head_rev, cc, -1)
+            self.ps_deg = _grow(self.ps_deg, cc)
+        else:
+            self.plc_head = _grow(self.plc_head, cc, -1)
+            self.out_deg = _grow(self.out_deg, cc)
+        self._pred = _grow(self._pred, cc)
+        self._seen = _grow(self._seen, cc)
+        self._pred_list = _grow(self._pred_list, cc)
+
+    def _ensure_plc(self, n):
+        if n > self.plc_dst.shape[0]:
+            self.plc_dst = _grow(self.plc_dst, n)
+            self.plc_next = _grow(self.plc_next, n)
+
+    def _ensure_ps(self, n):
+        if n > self.ps_src.shape[0]:
+            for name in ("ps_src", "ps_dst", "ps_t", "ps_next_fwd", "ps_next_rev"):
+                setattr(self, name, _grow(getattr(self, name), n))
+
+    # ---------------------------------------------------------------- step
+    def compute(self, x, rng, code_idx=None, learn=True):
+        """One frame: binary input ``x`` (bool, n_input), the active GCN bits
+        ``code_idx`` (int array, PSIC mode). Returns the winner cells (a view)."""
+        x = np.asarray(x).reshape(-1).astype(np.bool_, copy=False)
+        pack_bits(x, self._words)
+        # spatial pooler
+        n_c = overlap_kernel(self.ff_bits, self.ff_count, self.n_cols, self._words, self.theta,
+                             self._cand, self._score)
+        if n_c > self.k_max:
+            top = np.argsort(-self._score[:n_c], kind="stable")[:self.k_max]
+            cols = self._cand[:n_c][top]
+        else:
+            cols = self._cand[:n_c].copy()
+        self.n_new = 0
+        if cols.size < self.k_min and learn:
+            active_bits = np.flatnonzero(x).astype(np.int64)
+            if active_bits.size:
+                n_new = self.k_min - cols.size
+                n_conn = min(self.n_conn, active_bits.size)
+                self._ensure_columns(self.n_cols + n_new)
+                u = rng.random((n_new, n_conn))
+                start = self.n_cols
+                self.n_cols = new_columns(self.ff_bits, self.ff_count, self.n_cols, active_bits, n_conn, u)
+                cols = np.concatenate([cols, np.arange(start, self.n_cols)])
+                self.n_new = n_new
+        self.n_active_cols = cols.size
+        self.cols[:cols.size] = cols
+        # predictions
+        code_idx = np.zeros(0, np.int64) if code_idx is None else np.asarray(code_idx, np.int64)
+        if self.prediction == "lateral":
+            n_p = predict_plc(self.prev_act, self.n_prev_act, self.plc_head, self.plc_next, self.plc_dst,
+                              self._pred, self._pred_list)
+        elif self.prediction == "sensory":
+            n_p = predict_psic(code_idx, self.ps_head_fwd, self.ps_next_fwd, self.ps_dst, self._pred,
+                               self._pred_list)
+        else:
+            n_p = 0
+        self.n_pred = n_p
+        fewest = self.ps_deg if self.prediction == "sensory" else self.out_deg
+        nw, nb, na = activate(cols, cols.size, self.n_cells, self._pred, fewest, self.winners, self.burst_win,
+                              self.active_cells)
+        self._pred[self._pred_list[:n_p]] = False
+        self.n_win, self.n_burst, self.n_active_cells = nw, nb, na
+        # learning
+        if learn and self.prediction == "lateral":
+            self._ensure_plc(self.n_plc + self.n_prev * nw)
+            self.n_plc = learn_plc(self.prev_win, self.n_prev, self.winners, self.burst_win, nw,
+                                   self.only_bursting, self.plc_head, self.plc_next, self.plc_dst, self.out_deg,
+                                   self.n_plc, self._seen)
+        elif learn and self.prediction == "sensory":
+            self._ensure_ps(self.n_ps + nb * code_idx.size)
+            self.n_ps = learn_psic(code_idx, self.winners, self.burst_win, nw, self.t, self.ps_src, self.ps_dst,
+                                   self.ps_t, self.ps_next_fwd, self.ps_next_rev, self.ps_head_fwd,
+                                   self.ps_head_rev, self.ps_deg, self.n_ps, self._seen_bit)
+        if self.prediction == "sensory":
+            self.energy[self._energy_idx[:self._n_energy]] = 0.0
+            self._n_energy = energy_kernel(self.active_cells, na, self.ps_head_rev, self.ps_next_rev, self.ps_src,
+                                           self.ps_t, self.t, self.cooldown, np.float32(self.energy_scale),
+                                           self.energy, self._energy_idx, 0)
+        self.prev_win[:nw] = self.winners[:nw]
+        self.n_prev = nw
+        self.prev_act[:na] = self.active_cells[:na]
+        self.n_prev_act = na
+        self.t += 1
+        return self.winners[:nw]
+
+    # --------------------------------------------------------------- state
+    @property
+    def n_cells_total(self) -> int:
+        return self.n_cols * self.n_cells
+
+    def connection_bytes(self) -> int:
+        """Bytes of the connection arrays as allocated (grow by doubling)."""
+        names = ("ff_bits", "ff_count", "plc_head", "plc_next", "plc_dst", "out_deg", "ps_src", "ps_dst", "ps_t",
+                 "ps_next_fwd", "ps_next_rev", "ps_head_fwd", "ps_head_rev", "ps_deg")
+        return int(sum(getattr(self, k).nbytes for k in names))
+
+    def get_state(self) -> dict:
+        """The learned state, trimmed to what is in use."""
+        cc = self.n_cols * self.n_cells
+        cl, cs = (cc, 1) if self.prediction != "sensory" else (1, cc)
+        lim = {"ff_bits": self.n_cols, "ff_count": self.n_cols, "plc_head": cl, "out_deg": cl,
+               "ps_head_rev": cs, "ps_deg": cs, "plc_next": self.n_plc, "plc_dst": self.n_plc,
+               "ps_src": self.n_ps, "ps_dst": self.n_ps, "ps_t": self.n_ps, "ps_next_fwd": self.n_ps,
+               "ps_next_rev": self.n_ps, "prev_win": self.n_prev, "prev_act": self.n_prev_act}
+        d = {}
+        for k in self.STATE:
+            v = getattr(self, k)
+            d[k] = np.asarray(v[:lim[k]] if k in lim else v).copy()
+        return d
+
+    def set_state(self, d: dict) -> None:
+        n_cols = int(d["n_cols"])
+        self.n_cols = 0
+        self._ensure_columns(n_cols)
+        self.n_cols = n_cols
+        cc = n_cols * self.n_cells
+        self.ff_bits[:n_cols] = d["ff_bits"]
+        self.ff_count[:n_cols] = d["ff_count"]
+        for k, fill in (("plc_head", -1), ("ps_head_rev", -1), ("out_deg", 0), ("ps_deg", 0)):
+            a = getattr(self, k)
+            a[:] = fill
+            a[:d[k].shape[0]] = d[k]
+        self.n_plc = int(d["n_plc"])
+        self._ensure_plc(self.n_plc)
+        self.plc_next[:self.n_plc] = d["plc_next"]
+        self.plc_dst[:self.n_plc] = d["plc_dst"]
+        self.n_ps = int(d["n_ps"])
+        self._ensure_ps(self.n_ps)
+        for k in ("ps_src", "ps_dst", "ps_t", "ps_next_fwd", "ps_next_rev"):
+            getattr(self, k)[:self.n_ps] = d[k]
+        self.ps_head_fwd[:] = d["ps_head_fwd"]
+        self.n_prev = int(d["n_prev"])
+        self.prev_win[:self.n_prev] = d["prev_win"]
+        self.n_prev_act = int(d["n_prev_act"])
+        self.prev_act[:self.n_prev_act] = d["prev_act"]
+        self.t = int(d["t"])
+
+
+__all__ = ["MinicolumnNetwork", "overlap_score", "descriptors_to_csr", "overlap_reference", "pack_bits",
+           "overlap_kernel", "new_columns", "predict_plc", "predict_psic", "activate", "learn_plc", "learn_psic",
+           "energy_kernel"]
