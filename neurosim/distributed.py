@@ -343,6 +343,9 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
                         raise SpecError("the network has no finite source: give --steps N")
                 items = [it for it in net.record_items if it[0].split(".")[0] in local]
                 recorder = Recorder(out_dir, items) if out_dir is not None and items else None
+                # progress every few steps: enough for the backpressure window, and each
+                # report is a message the peers' callbacks must handle on the hot path
+                report_every = max(1, opts.window // 4)
                 t0 = time.perf_counter()
                 error = None
                 bar = None
@@ -363,7 +366,8 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
                             break
                         if recorder is not None:
                             recorder.record(net.step_count - 1)
-                        fabric.report(net.step_count)
+                        if net.step_count % report_every == 0:
+                            fabric.report(net.step_count)
                         result["steps"] += 1
                         if result["steps"] == 1:
                             t1 = time.perf_counter()  # after the first step (numba compilation, peers' first)
