@@ -1,5 +1,5 @@
 """Benchmarks: ``python tools/bench.py AREA [--json] [--quick]`` prints one JSON
-object of figures measured in this run (AREA: engine, world, vision, zenoh, ratslam).
+object of figures measured in this run (AREA: engine, world, vision, zenoh, ratslam, mcn, lpmp).
 
 Speed targets are measured here, never asserted in timed tests: the machines are
 shared and noisy, so compare ratios measured in the same run."""
@@ -21,6 +21,7 @@ AREAS = {
     "zenoh": ["bench_zenoh"],
     "ratslam": ["bench_ratslam"],
     "mcn": ["bench_mcn"],
+    "lpmp": ["bench_place"],
 }
 
 

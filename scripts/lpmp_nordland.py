@@ -1,0 +1,159 @@
+"""LPMP place cells on the Nordland railway frames (summer → winter).
+
+A place is learned every N frames of the summer traverse; the winter traverse
+is then read and each frame's place cells recorded. Ground truth: frame k of
+summer is the same place as frame k of winter; a match counts within ±2
+frames. Azimuth = the column position relative to the direction of travel
+(the GPS course), i.e. the column bearing of a forward camera of ``--fov``
+degrees: the train has the same course at the same place in both seasons, so
+adding the course itself would rotate both constellations alike; elevation
+from the row. Reports recall@1, the precision–recall
+curve of the best place cell's activity (AUC, max F1) and writes
+results.json + nordland_pr.png.
+
+Front end scaled to the frames (Tab. 1 Fig. 12 column shrunk: 8×8 views of
+radius 6 px, 8 focus points, DoG σ 1/2 px); ρ_L = 0.25 was chosen among six
+variants (RT, ρ_L, view radius, interpretations, g^ρ) on frames 100–400, so the
+quick figure is not an independent test — the full traverse mostly is.
+
+The network is networks/lpmp.yaml with the synthetic robot and camera
+replaced by io.nordland and the front end scaled to the 64×32 frames (the
+variant is written to the output folder as lpmp_nordland.yaml).
+
+    python scripts/lpmp_nordland.py [--out DIR] [--quick] [--every N]
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import yaml
+
+import lpmp_common as C
+from neurosim import eval as ev
+from neurosim.network import build
+from neurosim.spec import load_spec
+
+LEARNED = {"pr", "prph", "ec", "ph_theta", "ph_phi"}
+
+
+def nordland_network(path, fov: float, vfov: float):
+    """The lpmp.yaml graph fed by io.nordland instead of io.robot + io.panorama."""
+    doc = yaml.safe_load(C.NETWORK.read_text())
+    doc["network"] = "lpmp_nordland"
+    doc["doc"] = "LPMP place cells on Nordland frames (written by scripts/lpmp_nordland.py)"
+    g = doc["groups"]
+    del g["robot"], g["camera"]
+    g["frames"] = {"type": "io.nordland", "params": {"season": "${season}", "range": "${range}", "gps": False}}
+    g["gradient"]["params"]["wrap"] = False
+    g["focus"]["params"].update({"border": 3, "wrap": False, "fov": fov, "azimuth0": -fov / 2, "vfov": vfov})
+    g["views"]["params"].update({"wrap": False, "r_small": 1.0})
+    g["ph_phi"]["params"]["range"] = [-vfov / 2, vfov / 2]
+    doc["params"].update({"season": "summer", "range": None})
+    links = [l for l in doc["links"] if l["from"] not in ("robot.pose", "robot.time", "camera.image",
+                                                          "camera.azimuth", "camera.elevation")]
+    links = [{"from": "frames.image", "to": "gradient"}] + links
+    doc["links"] = links
+    doc["record"] = ["ec"]
+    return doc
+
+
+def run_season(doc_path, season, rng_frames, learn_every, snap=None, progress=True, desc=""):
+    from tqdm import tqdm
+    ov = {"season": season, "range": list(rng_frames)}
+    if learn_every:
+        ov["groups.learn.params.period"] = learn_every
+        ov["learn_steps"] = []
+    else:
+        ov["learn_steps"] = []
+    net = build(load_spec(doc_path, ov, record=[]), seed=0)
+    if snap is not None:
+        net.set_state(*snap, only=LEARNED)
+        net.step_count = 0
+    n = rng_frames[1] - rng_frames[0]
+    acts = []
+    it = range(n)
+    if progress:
+        it = tqdm(it, desc=desc, leave=False, mininterval=2.0)
+    for _ in it:
+        net.step()
+        acts.append(net.groups["ec"].out["out"].copy())
+    out = net.get_state(only=LEARNED) if learn_every else None
+    counts = {k: int(net.groups[k].active) for k in ("pr", "prph", "ec")}
+    net.close()
+    return np.asarray(acts), out, counts
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=None, help="output folder (default results/lpmp_nordland/)")
+    ap.add_argument("--quick", action="store_true", help="300 frames instead of the whole traverse")
+    ap.add_argument("--every", type=int, default=10, help="learn a place every N summer frames")
+    ap.add_argument("--fov", type=float, default=60.0, help="horizontal field of view of the cab camera [deg]")
+    ap.add_argument("--start", type=int, default=100, help="first frame index (skips the station)")
+    ap.add_argument("--frames", type=int, default=None, help="number of frames (default: to the end)")
+    ap.add_argument("--set", nargs="*", default=[], metavar="K=V",
+                    help="network parameters of the variant, e.g. rt=0.6 rho_l=1.0")
+    args = ap.parse_args(argv)
+    out = C.out_dir(args.out, __file__)
+    t0 = time.perf_counter()
+    n_total = 1788
+    n = args.frames or (300 if args.quick else n_total - args.start)
+    rng_frames = (args.start, args.start + n)
+    doc = nordland_network(out / "lpmp_nordland.yaml", args.fov, args.fov / 2)
+    cap = n // args.every + 8
+    doc["params"].update({"width": 64, "height": 32, "alpha": 1.0, "dog_sigma1": 1.0, "dog_sigma2": 2.0,
+                          "dog_size": 5, "view": [8, 8], "radius": 6.0, "n_points": 8,
+                          "rho1": 0.2, "rho2": 1.0, "diffusion": "gaussian", "stm": 0, "rho_l": 0.25,
+                          "places": cap, "landmarks": cap * 8 + 16, "triplets": cap * 8 + 16})
+    doc["groups"]["focus"]["params"]["inhibition_radius"] = 6.0
+    for kv in args.set:
+        k, v = kv.split("=", 1)
+        doc["params"][k] = yaml.safe_load(v)
+    path = out / "lpmp_nordland.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    _, snap, counts = run_season(path, "summer", rng_frames, args.every, desc="summer (learning)")
+    acts, _, _ = run_season(path, "winter", rng_frames, 0, snap=snap, desc="winter")
+    n_places = counts["ec"]
+    S = acts[:, :n_places]
+    place_frames = np.arange(n_places) * args.every          # learn_signal period from step 0
+    q = np.arange(n)
+    G = np.abs(q[:, None] - place_frames[None, :]) <= 2
+    P, R, _ = ev.precision_recall_best_match(S, G)
+    r1 = ev.recall_at_k(S, G, 1)
+    nearest = np.argmin(np.abs(q[:, None] - place_frames[None, :]), axis=1)
+    lit = S.max(axis=1) > 0
+    res = {"frames": n, "range": list(rng_frames), "every": args.every, "fov_deg": args.fov,
+           "places_learned": n_places, "landmarks": counts["pr"], "triplets": counts["prph"],
+           "recall_at_1_pm2": r1, "pr_auc": ev.auc(P, R), "max_f1": ev.max_f1(P, R),
+           "recall_at_100_precision": ev.recall_at_precision(P, R, 1.0),
+           "winner_is_nearest_place": float(np.mean(np.argmax(S, axis=1)[lit] == nearest[lit])),
+           "chance_recall_at_1": 1.0 / max(n_places, 1),
+           "settings": {k: doc["params"][k] for k in ("rt", "rho_l", "n_points", "competition", "interpretations",
+                                                         "view", "radius", "rho1", "rho2", "diffusion")},
+           "seconds": time.perf_counter() - t0, "quick": args.quick}
+    C.write_json(out / "results.json", {"summary": res, "precision": P[::max(1, len(P) // 500)],
+                                        "recall": R[::max(1, len(R) // 500)]})
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    f, axes = plt.subplots(1, 2, figsize=(10, 4))
+    axes[0].plot(R, P)
+    axes[0].set_xlabel("recall")
+    axes[0].set_ylabel("precision")
+    axes[0].set_title(f"Nordland summer→winter: recall@1 (±2 frames) {r1:.2f}, AUC {res['pr_auc']:.2f}",
+                      fontsize=9)
+    axes[1].imshow(S.T, aspect="auto", origin="lower", cmap="viridis")
+    axes[1].set_xlabel("winter frame")
+    axes[1].set_ylabel(f"place cell (every {args.every} summer frames)")
+    f.tight_layout()
+    f.savefig(out / "nordland_pr.png", dpi=110)
+    plt.close(f)
+    print("summary:", res)
+    print("wrote", out)
+    return res
+
+
+if __name__ == "__main__":
+    main()
