@@ -13,7 +13,15 @@ and AUC. θ = 0.55 (the paper's, tuned for NetVLAD codes) and 0.40: with a raw
 downsampled image the same place in summer and winter shares only ~38 % of its
 sLSBH bits (median; 29 % for unrelated frames), below 0.55.
 
-    python scripts/mcn_nordland.py [OUT] [--quick] [--frames N]
+Inputs (``--input``): ``image`` — the sLSBH code of the downsampled,
+patch-normalised frame (``networks/mcn.yaml``); ``gist`` — the sLSBH code of
+the gist profiles (``vision.profgab``: one column profile per Gabor
+orientation, κ = 2, σ_g = 4 px, λ = 8 px: Tab. II of the gist paper scaled from
+its 440-px views to these 64-px frames). The Nordland frames are grey, so the
+colour profiles (profcol) are constant, and sLSBH takes one descriptor, so the
+luminance profile is left out of the gist code (our choice).
+
+    python scripts/mcn_nordland.py [OUT] [--quick] [--frames N] [--input image gist]
 """
 from __future__ import annotations
 
@@ -27,10 +35,17 @@ from neurosim import eval as ev
 from groups.neocortex.mcn import descriptors_to_csr, overlap_score
 
 
-def run_mode(spec, n, seed, theta):
+#: overrides of networks/mcn*.yaml per input descriptor
+INPUTS = {"image": {},
+          "gist": {"groups.template.type": "vision.profgab",
+                   "groups.template.params": {"kappa": 2, "sigma": 4.0, "wavelength": 8.0}}}
+
+
+def run_mode(spec, n, seed, theta, inp="image"):
     """Summer then winter through one network spec; returns (summer, winter) rows."""
     outputs = {"w": "mcn.winners", "n": "mcn.n_winners", "code": "code.out", "stats": "mcn.stats"}
-    ov = {"season": "summer", "groups.frames.params.range": [0, n], "groups.mcn.params.theta": theta}
+    ov = {"season": "summer", "groups.frames.params.range": [0, n], "groups.mcn.params.theta": theta,
+          **INPUTS[inp]}
     net, s = run_collect(spec, ov, outputs, n, seed, desc=f"{spec.stem} summer")
     state = net.groups["mcn"].get_state()
     net.close()
@@ -53,28 +68,32 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--theta", type=float, nargs="+", default=[0.55, 0.40],
                     help="activation thresholds θ to run (the paper: 0.55)")
+    ap.add_argument("--input", nargs="+", default=["image", "gist"], choices=sorted(INPUTS),
+                    help="input descriptors coded by sLSBH (default both)")
     a = ap.parse_args(argv)
     d = out_dir(a.out, __file__)
     n = a.frames or (300 if a.quick else 1788)
     G = ev.frame_ground_truth(n, n, a.tolerance)
     res = {"frames_per_season": n, "tolerance_frames": a.tolerance, "quick": a.quick, "methods": {}}
     curves, mats = {}, {}
-    runs = [(f"{kind} θ={th:g}", spec, th) for th in a.theta
+    runs = [(f"{kind} θ={th:g} [{inp}]", spec, th, inp) for inp in a.input for th in a.theta
             for kind, spec in (("MCN-PLC", ROOT / "networks/mcn.yaml"), ("MCN-PSIC", ROOT / "networks/mcn_gcn.yaml"))]
-    for name, spec, theta in runs:
+    res["inputs"] = a.input
+    for name, spec, theta, inp in runs:
         t0 = time.perf_counter()
-        s, w, n_cells = run_mode(spec, n, a.seed, theta)
+        s, w, n_cells = run_mode(spec, n, a.seed, theta, inp)
         secs = time.perf_counter() - t0
         Ds = descriptors_to_csr(winners_list(s["w"], s["n"]), n_cells)
         Dw = descriptors_to_csr(winners_list(w["w"], w["n"]), n_cells)
         S = overlap_score(Dw, Ds)
-        if "sLSBH pairwise" not in curves:
+        base = f"sLSBH pairwise [{inp}]"
+        if base not in curves:
             Sb = overlap_score(np.array(w["code"]), np.array(s["code"]))
             p, r, _ = ev.precision_recall_best_match(Sb, G)
-            curves["sLSBH pairwise"] = (p, r)
-            mats["sLSBH pairwise"] = Sb
-            res["methods"]["sLSBH pairwise"] = {"auc": ev.auc(p, r), "max_f1": ev.max_f1(p, r),
-                                                "recall_at_1": ev.recall_at_k(Sb, G, 1)}
+            curves[base] = (p, r)
+            mats[base] = Sb
+            res["methods"][base] = {"auc": ev.auc(p, r), "max_f1": ev.max_f1(p, r),
+                                    "recall_at_1": ev.recall_at_k(Sb, G, 1)}
         p, r, _ = ev.precision_recall_best_match(S, G)
         curves[name] = (p, r)
         mats[name] = S

@@ -1,5 +1,5 @@
 """Benchmarks of the minicolumn network and the grid-cell network
-(``python tools/bench.py mcn --json`` once wired; or ``python tools/bench_mcn.py``).
+(``python tools/bench.py mcn --json [--quick]``, or ``python tools/bench_mcn.py``).
 
 MCN: frames/s while learning, measured around frame 100, 700, 1,000, 2,000 and
 (full run) 5,000 of one long run on the paper's parameters (k_max 100, k_min 50,
@@ -7,8 +7,19 @@ MCN: frames/s while learning, measured around frame 100, 700, 1,000, 2,000 and
 set). The inputs are random codes — the worst case: every frame is new and
 creates k_min = 50 minicolumns and 50 × 50 PLCs — so the frame count is also
 the growth of the network. Memory: bytes of the connection arrays and the
-process RSS. GCN: ms per step at 100×100×18 with one packet (sparse path,
-moving at 10 Hz odometry speeds) and with several packets (dense FFT path)."""
+process RSS (``mcn_rss_mb`` resident at the end, ``mcn_peak_rss_mb`` the peak,
+which includes the inverted index built for the comparison). At 1,000 frames
+the overlap step is also timed on an inverted index by input bit (same input,
+same candidates), the layout the bitsets were measured against.
+
+GCN: ms per step at 100×100×18 with one packet (sparse path, moving at 10 Hz
+odometry speeds) and with several packets (the dense fallback:
+``gcn_dense_ms_per_step`` the default separable method,
+``gcn_dense_fft_ms_per_step`` the float32 FFT, interleaved in the same run),
+and the convolution alone on the whole torus. Timings are medians (GCN: the
+median of 3 rounds of per-step medians; MCN: the median over 30 frames around
+each mark) — the machine is shared and noisy.
+"""
 from __future__ import annotations
 
 import resource
@@ -20,8 +31,18 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from groups.entorhinal.attractor import GridCellNetwork  # noqa: E402
-from groups.neocortex.mcn import MinicolumnNetwork  # noqa: E402
+from groups.entorhinal.attractor import GridCellNetwork, _fft, separable_convolve  # noqa: E402
+from groups.neocortex.mcn import MinicolumnNetwork, overlap_kernel, pack_bits  # noqa: E402
+from numba import njit  # noqa: E402
+
+
+def _rss_mb() -> float:
+    """Resident set size of this process now (MiB), from /proc (peak RSS if absent)."""
+    try:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * resource.getpagesize() / 2 ** 20
+    except OSError:
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 def _codes(rng, n, bits=8192, active=2048):
@@ -31,7 +52,77 @@ def _codes(rng, n, bits=8192, active=2048):
     return X
 
 
-def bench_mcn(marks, window=20) -> dict:
+@njit(nogil=True, cache=True)
+def _inverted_index(ff_bits, n_cols, n_input):
+    """CSR inverted index of the feed-forward connections: for each input bit,
+    the columns connected to it (ascending)."""
+    deg = np.zeros(n_input + 1, np.int64)
+    for j in range(n_cols):
+        for w in range(ff_bits.shape[1]):
+            v = ff_bits[j, w]
+            for b in range(64):
+                if (v >> np.uint64(b)) & np.uint64(1):
+                    deg[w * 64 + b + 1] += 1
+    ptr = np.cumsum(deg)
+    fill = ptr[:-1].copy()
+    cols = np.zeros(ptr[-1], np.int32)
+    for j in range(n_cols):
+        for w in range(ff_bits.shape[1]):
+            v = ff_bits[j, w]
+            for b in range(64):
+                if (v >> np.uint64(b)) & np.uint64(1):
+                    cols[fill[w * 64 + b]] = j
+                    fill[w * 64 + b] += 1
+    return ptr, cols
+
+
+@njit(nogil=True, cache=True)
+def _overlap_inverted(ptr, cols, active, acc, touched, ff_count, theta, cand, score):
+    """The overlap accumulated over the columns of the active bits only (the
+    inverted-index alternative to :func:`overlap_kernel`); candidates ascending."""
+    nt = 0
+    for a in range(active.shape[0]):
+        b = active[a]
+        for e in range(ptr[b], ptr[b + 1]):
+            c = cols[e]
+            if acc[c] == 0:
+                touched[nt] = c
+                nt += 1
+            acc[c] += 1
+    touched[:nt].sort()
+    n = 0
+    for k in range(nt):
+        j = touched[k]
+        o = np.float64(acc[j]) / ff_count[j]
+        acc[j] = 0
+        if o >= theta:
+            cand[n] = j
+            score[n] = o
+            n += 1
+    return n
+
+
+def bench_overlap_layouts(m, x) -> dict:
+    """Overlap step of the MCN ``m`` on input ``x``: the packed bitsets (used)
+    against an inverted index by input bit, same input, same candidates."""
+    words = np.zeros(m.n_words, np.uint64)
+    pack_bits(x, words)
+    ptr, cols = _inverted_index(m.ff_bits, m.n_cols, m.n_input)
+    active = np.flatnonzero(x).astype(np.int64)
+    cand, score = np.zeros(m.n_cols, np.int64), np.zeros(m.n_cols)
+    cand2, score2 = np.zeros(m.n_cols, np.int64), np.zeros(m.n_cols)
+    acc, touched = np.zeros(m.n_cols, np.int32), np.zeros(m.n_cols, np.int64)
+    n1 = overlap_kernel(m.ff_bits, m.ff_count, m.n_cols, words, m.theta, cand, score)
+    n2 = _overlap_inverted(ptr, cols, active, acc, touched, m.ff_count, m.theta, cand2, score2)
+    assert n1 == n2 and np.array_equal(cand[:n1], cand2[:n2]) and np.array_equal(score[:n1], score2[:n2])
+    return {"bitset": _median_ms(lambda: overlap_kernel(m.ff_bits, m.ff_count, m.n_cols, words, m.theta,
+                                                        cand, score), 7),
+            "inverted": _median_ms(lambda: _overlap_inverted(ptr, cols, active, acc, touched, m.ff_count,
+                                                             m.theta, cand2, score2), 7),
+            "fanout": float(np.mean(np.diff(ptr)[active]))}
+
+
+def bench_mcn(marks, window=30, layouts_at=1000) -> dict:
     rng = np.random.default_rng(0)
     m = MinicolumnNetwork(8192)
     m.compute(_codes(rng, 1)[0], rng)           # compile
@@ -51,49 +142,92 @@ def bench_mcn(marks, window=20) -> dict:
         out[f"mcn_fps_at_{mark}"] = 1.0 / float(np.median(times))
         out[f"mcn_columns_at_{mark}"] = m.n_cols
         out[f"mcn_connection_mb_at_{mark}"] = m.connection_bytes() / 2 ** 20
+        if mark == layouts_at:
+            lay = bench_overlap_layouts(m, _codes(rng, 1)[0])
+            out[f"mcn_overlap_ms_bitset_at_{mark}"] = lay["bitset"]
+            out[f"mcn_overlap_ms_inverted_index_at_{mark}"] = lay["inverted"]
+            out[f"mcn_inverted_index_fanout_at_{mark}"] = lay["fanout"]
     out["mcn_connections"] = int(m.n_plc)
-    out["mcn_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    out["mcn_rss_mb"] = _rss_mb()               # resident now, with the network at its last mark
+    out["mcn_peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return out
 
 
+def _median_ms(fn, repeats, rounds=3):
+    """Median over ``rounds`` of the per-call median of ``repeats`` calls (ms):
+    the machine is shared, single timings are noisy."""
+    meds = []
+    for _ in range(rounds):
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - t0)
+        meds.append(float(np.median(times)))
+    return 1e3 * float(np.median(meds))
+
+
+def _spread_network(method, rng):
+    """A 100×100×18 network whose activity stays spread over 12 packets: energy
+    injected into 12 blobs of 5×5×3 cells at random places before every step."""
+    g = GridCellNetwork(dense_method=method)
+    g.reset((50.0, 50.0, 0.0))
+    centres = rng.integers(0, 100, (12, 3)) % np.array(g.shape)
+    off = np.stack(np.meshgrid(np.arange(-2, 3), np.arange(-2, 3), np.arange(-1, 2), indexing="ij"), -1)
+    cells = ((centres[:, None, :] + off.reshape(1, -1, 3)) % np.array(g.shape)).reshape(-1, 3)
+    return g, np.ravel_multi_index(cells.T, g.shape)
+
+
+def _timed_steps(g, places, motion, n):
+    """Per-step times (s) of n steps, the injection before each step untimed."""
+    times, paths = [], []
+    for _ in range(n):
+        for c in places:
+            g.inject_energy(0.01, c)
+        t0 = time.perf_counter()
+        g.step(motion)
+        times.append(time.perf_counter() - t0)
+        paths.append(g.last_path)
+    return times, paths
+
+
 def bench_gcn(repeats=300) -> dict:
+    motion = (0.07, 0.0, 0.01)                  # 0.7 m/s and 0.1 rad/s at 10 Hz
     g = GridCellNetwork()
     g.reset((50.0, 50.0, 0.0))
-    motion = (0.07, 0.0, 0.01)                  # 0.7 m/s and 0.1 rad/s at 10 Hz
     for _ in range(300):
         g.step(motion)
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        g.step(motion)
-        times.append(time.perf_counter() - t0)
-    one = float(np.median(times)) * 1e3
-    n_one = g.n_act
-    # several packets: energy injected into 12 blobs of 5×5×3 cells at random
-    # places every step keeps the activity spread (the dense FFT path)
-    rng = np.random.default_rng(1)
-    gd = GridCellNetwork()
-    gd.reset((50.0, 50.0, 0.0))
-    centres = rng.integers(0, 100, (12, 3)) % np.array(gd.shape)
-    off = np.stack(np.meshgrid(np.arange(-2, 3), np.arange(-2, 3), np.arange(-1, 2), indexing="ij"), -1)
-    cells = ((centres[:, None, :] + off.reshape(1, -1, 3)) % np.array(gd.shape)).reshape(-1, 3)
-    places = np.ravel_multi_index(cells.T, gd.shape)
-    for _ in range(10):
-        for c in places:
-            gd.inject_energy(0.01, c)
-        gd.step(motion)
-    times = []
+    out = {"gcn_ms_per_step": _median_ms(lambda: g.step(motion), repeats),
+           "gcn_active_cells_one_packet": g.n_act, "gcn_one_packet_path": g.last_path}
+    # several packets (the dense fallback): both dense methods in the same run,
+    # interleaved in rounds so that load changes of the machine hit both alike
+    nets = {m: _spread_network(m, np.random.default_rng(1)) for m in ("separable", "fft")}
+    for gd, places in nets.values():
+        _timed_steps(gd, places, motion, 10)
+    meds = {m: [] for m in nets}
     paths = []
-    for _ in range(max(20, repeats // 10)):
-        for c in places:
-            gd.inject_energy(0.01, c)
-        t0 = time.perf_counter()
-        gd.step(motion)
-        times.append(time.perf_counter() - t0)
-        paths.append(gd.last_path)
-    return {"gcn_ms_per_step": one, "gcn_active_cells_one_packet": n_one,
-            "gcn_dense_ms_per_step": float(np.median(times)) * 1e3,
-            "gcn_dense_active_cells": gd.n_act, "gcn_dense_path_share": paths.count("dense") / len(paths)}
+    for _ in range(3):
+        for m, (gd, places) in nets.items():
+            t, p = _timed_steps(gd, places, motion, max(20, repeats // 10))
+            meds[m].append(float(np.median(t)))
+            paths += p if m == "separable" else []
+    out["gcn_dense_ms_per_step"] = 1e3 * float(np.median(meds["separable"]))
+    out["gcn_dense_fft_ms_per_step"] = 1e3 * float(np.median(meds["fft"]))
+    out["gcn_dense_active_cells"] = nets["separable"][0].n_act
+    out["gcn_dense_path_share"] = paths.count("dense") / len(paths)
+    out["gcn_dense_methods_max_abs_diff"] = float(np.abs(nets["separable"][0].act - nets["fft"][0].act).max())
+    # the convolution alone on the whole torus (every row and column occupied)
+    gs = GridCellNetwork()
+    b3 = np.random.default_rng(2).random(gs.shape).astype(np.float32)
+    f = gs.k.separable("inh")
+    allx, ally = gs._all_x, gs._all_y
+    out["gcn_full_torus_conv_separable_ms"] = _median_ms(
+        lambda: separable_convolve(b3, allx, gs.shape[0], ally, gs.shape[1], f.fwd_x, f.back_x, f.fwd_y,
+                                   f.back_y, f.circ_t, gs._sep_work, gs._dense_out), 20)
+    fft, spec = _fft(), gs.k.fft_inh
+    out["gcn_full_torus_conv_fft_ms"] = _median_ms(
+        lambda: fft.irfftn(fft.rfftn(b3, workers=1) * spec, s=gs.shape, workers=1, overwrite_x=True), 20)
+    return out
 
 
 def run(quick: bool = False) -> dict:

@@ -17,10 +17,19 @@ The paper gives the widths, not the gain of the inhibition: λ is ours (default 
 
 Two paths give the same numbers (tested): a *sparse* one that works on the
 list of cells with non-zero activity only (inhibition evaluated at the active
-cells as a pairwise sum over the active cells — cells at zero stay at zero
-after [·]⁺, so no other cell needs it), and a *dense* FFT circular convolution
-used when the work of the sparse path would exceed ``sparse_max``
-multiply–adds (the activity spread over several packets, or a wide injection).
+cells on the grid of their occupied coordinates — cells at zero stay at zero
+after [·]⁺, so no other cell needs it), and a *dense* one used when the work
+of the sparse path would exceed ``sparse_max`` multiply–adds (the activity
+spread over several packets, or a wide injection). The dense path is either
+``separable`` (default): the Gaussians are separable, so the 3-D circular
+convolution is three 1-D ones — x and y through each axis' circulant
+eigenbasis, keeping the frequencies whose eigenvalue is above 1e-9 of the
+largest (29 of 100 for σ = 7 cells; the rest is below float32 rounding), θ as
+a direct 18 × 18 circulant product — in numba on float32, on the sub-grid of
+the occupied x rows × y columns; or ``fft``: a float32 real FFT with the
+kernel spectrum precomputed. Measured in one run at 100×100×18
+(``tools/bench_mcn.py``): 1.7 ms vs 4.6 ms per step with 12 packets, 3.3 ms
+vs 7.4 ms for the convolution alone on the whole torus.
 
 Every kernel has a plain-numpy reference (``*_reference``) used by the tests.
 """
@@ -59,7 +68,7 @@ def excitation_radius(sigma: float) -> int:
 
 class Kernels:
     """Separable tables of the two normalised Gaussians on an (N_x, N_y, N_θ)
-    torus, and their 3-D FFTs for the dense path."""
+    torus, their 3-D FFTs and separable spectral factors for the dense paths."""
 
     def __init__(self, shape, sigma_exc, sigma_inh):
         nx, ny, nt = shape
@@ -76,6 +85,13 @@ class Kernels:
         self.identity_exc = bool(np.all(self.exc_radius == 0))
         self._fft_inh = None
         self._fft_exc = None
+        self._sep = {}
+
+    def separable(self, which: str) -> "SeparableFactors":
+        """Spectral factors of the inhibitory ('inh') or excitatory ('exc') kernel."""
+        if which not in self._sep:
+            self._sep[which] = SeparableFactors(self.inh if which == "inh" else self.ex)
+        return self._sep[which]
 
     def dense(self, tables) -> np.ndarray:
         tx, ty, tt = tables
@@ -92,6 +108,192 @@ class Kernels:
         if self._fft_exc is None:
             self._fft_exc = _fft().rfftn(self.dense(self.ex).astype(np.float32))
         return self._fft_exc
+
+
+#: eigenvalues of an axis' circulant below this share of the largest are
+#: dropped by the separable dense path (float32 transforms round at ~1e-7)
+SPECTRAL_TOL = 1e-9
+
+
+def circulant_eigenbasis(table: np.ndarray, tol: float = SPECTRAL_TOL):
+    """Real orthonormal eigenvectors U (n × r) and eigenvalues s (r) of the
+    circulant matrix C[i, i′] = table[(i − i′) mod n] of an even table (a
+    wrapped Gaussian): the Fourier cosines and sines, C = U diag(s) Uᵀ up to the
+    eigenvalues dropped below ``tol`` × the largest (a Gaussian of σ cells keeps
+    about 2 · 6.4 · n / (2πσ) + 1 of them: 29 of 100 for σ = 7)."""
+    n = table.size
+    i = np.arange(n)
+    ks = np.arange(n // 2 + 1)
+    lam = np.cos(2 * np.pi * np.outer(ks, i) / n) @ table
+    keep = np.abs(lam) > tol * np.abs(lam).max()
+    vecs, vals = [], []
+    for k in ks[keep]:
+        if k == 0 or 2 * k == n:
+            vecs.append(np.cos(2 * np.pi * k * i / n) / math.sqrt(n))
+            vals.append(lam[k])
+        else:
+            vecs.append(np.cos(2 * np.pi * k * i / n) * math.sqrt(2.0 / n))
+            vecs.append(np.sin(2 * np.pi * k * i / n) * math.sqrt(2.0 / n))
+            vals += [lam[k], lam[k]]
+    return np.array(vecs).T, np.array(vals)
+
+
+class SeparableFactors:
+    """The 3-D circular convolution with a separable even kernel (tx, ty, tt) as
+    three 1-D ones: x and y through the kernels' eigenbases (low rank: project
+    onto the r kept frequencies, scale, back), θ as a direct N_θ × N_θ
+    circulant product. float32, for :func:`separable_convolve`."""
+
+    def __init__(self, tables):
+        tx, ty, tt = tables
+        ux, sx = circulant_eigenbasis(tx)
+        uy, sy = circulant_eigenbasis(ty)
+        nt = tt.size
+        d = (np.arange(nt)[:, None] - np.arange(nt)[None, :]) % nt
+        self.fwd_x = np.ascontiguousarray((ux * sx).T, np.float32)     # (r_x, N_x): scale folded in
+        self.back_x = np.ascontiguousarray(ux, np.float32)             # (N_x, r_x)
+        self.fwd_y = np.ascontiguousarray(uy.T, np.float32)            # (r_y, N_y)
+        self.back_y = np.ascontiguousarray(uy * sy, np.float32)        # (N_y, r_y)
+        self.circ_t = np.ascontiguousarray(tt[d], np.float32)          # (N_θ, N_θ)
+        self.ranks = (ux.shape[1], uy.shape[1])
+
+
+@njit(nogil=True, cache=True, fastmath=True)
+def _matmul_rows(a, b, out):
+    """out (r, m) = a (r, n) @ b (n, m) in axpy form over the contiguous rows of
+    b (long rows: the inner loop vectorises)."""
+    m = b.shape[1]
+    for p in range(a.shape[0]):
+        o = out[p]
+        for k in range(m):
+            o[k] = 0.0
+        for i in range(a.shape[1]):
+            w = a[p, i]
+            bi = b[i]
+            for k in range(m):
+                o[k] += w * bi[k]
+
+
+@njit(nogil=True, cache=True, fastmath=True)
+def separable_convolve(b, occ_x, n_ox, occ_y, n_oy, fwd_x, back_x, fwd_y, back_y, circ_t, work, out):
+    """c = K ⊛ b (circular, 3-D, the separable kernel of :class:`SeparableFactors`,
+    float32) on the occupied sub-grid: b (N_x, N_y, N_θ) is zero outside the x
+    rows occ_x[:n_ox] and y columns occ_y[:n_oy], and c is computed on the
+    same rows × columns only, written compact into out[:n_ox·n_oy·N_θ] as
+    (n_ox, n_oy, N_θ). ``work``: float32 scratch of
+    ≥ :func:`separable_work_size` values (nothing is allocated per call)."""
+    nx, ny, nt = b.shape
+    rx = fwd_x.shape[0]
+    ry = fwd_y.shape[0]
+    m = n_oy * nt
+    s0 = n_ox * m
+    s1 = s0 + rx * m
+    s2 = s1 + rx * ry * nt
+    s3 = s2 + rx * ry * nt
+    bc = work[:s0].reshape(n_ox, m)                    # b on the sub-grid
+    p1 = work[s0:s1].reshape(rx, n_oy, nt)             # x projected
+    p2 = work[s1:s2].reshape(rx, ry, nt)               # x, y projected
+    p3 = work[s2:s3].reshape(rx, ry, nt)               # … and θ convolved
+    s4 = s3 + rx * m
+    q = work[s3:s4].reshape(rx, n_oy, nt)              # y back
+    # the factors restricted to the occupied rows and columns
+    ax = work[s4:s4 + rx * n_ox].reshape(rx, n_ox)
+    bx = work[s4 + rx * n_ox:s4 + 2 * rx * n_ox].reshape(n_ox, rx)
+    s5 = s4 + 2 * rx * n_ox
+    ay = work[s5:s5 + ry * n_oy].reshape(ry, n_oy)
+    by = work[s5 + ry * n_oy:s5 + 2 * ry * n_oy].reshape(n_oy, ry)
+    for r in range(n_ox):
+        i = occ_x[r]
+        for p in range(rx):
+            ax[p, r] = fwd_x[p, i]
+            bx[r, p] = back_x[i, p]
+        for s in range(n_oy):
+            j = occ_y[s]
+            for l in range(nt):
+                bc[r, s * nt + l] = b[i, j, l]
+    for s in range(n_oy):
+        j = occ_y[s]
+        for qq in range(ry):
+            ay[qq, s] = fwd_y[qq, j]
+            by[s, qq] = back_y[j, qq]
+    _matmul_rows(ax, bc, p1.reshape(rx, m))
+    for p in range(rx):
+        _matmul_rows(ay, p1[p], p2[p])
+        for qq in range(ry):
+            for l in range(nt):
+                acc = np.float32(0.0)
+                for l2 in range(nt):
+                    acc += circ_t[l, l2] * p2[p, qq, l2]
+                p3[p, qq, l] = acc
+        _matmul_rows(by, p3[p], q[p])
+    _matmul_rows(bx, q.reshape(rx, m), out[:s0].reshape(n_ox, m))
+
+
+def separable_work_size(shape) -> int:
+    """Scratch floats :func:`separable_convolve` needs at most (ranks ≤ N)."""
+    nx, ny, nt = shape
+    return 5 * nx * ny * nt + 2 * (nx * nx + ny * ny)
+
+
+@njit(nogil=True, cache=True)
+def rectify_subgrid(b, c, occ_x, n_ox, occ_y, n_oy, lam, act, cells):
+    """act = [b − λ·c]⁺ on the occupied sub-grid (c compact from
+    :func:`separable_convolve`; b = 0 and so act = 0 elsewhere), positive cells
+    listed in ascending order; returns (count, sum)."""
+    nx, ny, nt = b.shape
+    n = 0
+    total = 0.0
+    k = 0
+    for r in range(n_ox):
+        i = occ_x[r]
+        for s in range(n_oy):
+            j = occ_y[s]
+            base = (i * ny + j) * nt
+            for l in range(nt):
+                a = b[i, j, l] - lam * c[k]
+                k += 1
+                if a > 0.0:
+                    act[base + l] = a
+                    cells[n] = base + l
+                    n += 1
+                    total += a
+                else:
+                    act[base + l] = 0.0
+    return n, total
+
+
+def separable_reference(b3, tables):
+    """numpy float64 reference of :func:`separable_convolve` on the whole grid:
+    three 1-D circular convolutions (direct circulant products, full kernels)."""
+    out = np.asarray(b3, np.float64)
+    for axis, t in enumerate(tables):
+        n = t.size
+        C = t[(np.arange(n)[:, None] - np.arange(n)[None, :]) % n]
+        out = np.moveaxis(np.tensordot(C, out, axes=([1], [axis])), 0, axis)
+    return out
+
+
+@njit(nogil=True, cache=True)
+def occupied_axes(touched, n_t, ny, nt, flag_x, flag_y, occ_x, occ_y):
+    """Sorted x rows and y columns holding a touched cell; returns (n_x, n_y)."""
+    flag_x[:] = False
+    flag_y[:] = False
+    for k in range(n_t):
+        c = touched[k]
+        ij = c // nt
+        flag_x[ij // ny] = True
+        flag_y[ij % ny] = True
+    n_ox = 0
+    for i in range(flag_x.shape[0]):
+        if flag_x[i]:
+            occ_x[n_ox] = i
+            n_ox += 1
+    n_oy = 0
+    for j in range(flag_y.shape[0]):
+        if flag_y[j]:
+            occ_y[n_oy] = j
+            n_oy += 1
+    return n_ox, n_oy
 
 
 def layer_shifts(x, y, theta, n_theta, cell_x, cell_y):
@@ -446,7 +648,8 @@ class GridCellNetwork:
     its non-zero cells ``idx[:n_act]``."""
 
     def __init__(self, shape=(100, 100, 18), cell_size=(0.5, 0.5), sigma_exc=(0.001, 0.001, 0.001),
-                 sigma_inh=(7.0, 7.0, 2.5), inhibition=1.0, cutoff=0.001, sparse_max=2_000_000):
+                 sigma_inh=(7.0, 7.0, 2.5), inhibition=1.0, cutoff=0.001, sparse_max=2_000_000,
+                 dense_method="separable"):
         self.shape = tuple(int(s) for s in shape)
         self.n = int(np.prod(self.shape))
         self.cell_size = (float(cell_size[0]), float(cell_size[1]))
@@ -469,9 +672,22 @@ class GridCellNetwork:
         self._pos = np.zeros((n, 3), np.int64)
         self._where = [np.zeros(m, np.int64) for m in self.shape]
         self._occ = [np.zeros(m, np.int64) for m in self.shape]
-        #: work (multiply–adds) above which the dense FFT path is cheaper
+        #: work (multiply–adds) above which the dense path is cheaper
         self.sparse_max = int(sparse_max)
         self._dense_b = np.zeros(self.shape, np.float32)
+        if dense_method not in ("separable", "fft"):
+            raise ValueError(f"dense_method must be 'separable' or 'fft', got {dense_method!r}")
+        #: the dense path: three 1-D convolutions in numba ('separable', measured
+        #: faster at 100×100×18, tools/bench_mcn.py) or a float32 real FFT ('fft')
+        self.dense_method = dense_method
+        self._dense_out = np.zeros(self.n, np.float32)
+        self._sep_work = np.zeros(separable_work_size(self.shape), np.float32)
+        self._flag_x = np.zeros(self.shape[0], np.bool_)
+        self._flag_y = np.zeros(self.shape[1], np.bool_)
+        self._occ_x = np.zeros(self.shape[0], np.int64)
+        self._occ_y = np.zeros(self.shape[1], np.int64)
+        self._all_x = np.arange(self.shape[0], dtype=np.int64)
+        self._all_y = np.arange(self.shape[1], dtype=np.int64)
         self.last_path = "sparse"
 
     # ---------------------------------------------------------------- api
@@ -556,17 +772,38 @@ class GridCellNetwork:
             self.n_act = self._dense(buf, mark, touched, n_t)
 
     def _dense(self, buf, mark, touched, n_t):
+        if self.dense_method == "separable":
+            return self._dense_separable(buf, mark, touched, n_t)
         k = self.k
         b3 = self._dense_b
         gather_dense(buf, mark, touched, n_t, b3.reshape(-1))
         if not k.identity_exc:
-            f = _fft().rfftn(b3, overwrite_x=False)
+            f = _fft().rfftn(b3, overwrite_x=False, workers=1)
             f *= k.fft_exc
-            b3[...] = _fft().irfftn(f, s=self.shape, overwrite_x=True)
-        f = _fft().rfftn(b3)
+            b3[...] = _fft().irfftn(f, s=self.shape, overwrite_x=True, workers=1)
+        f = _fft().rfftn(b3, workers=1)
         f *= k.fft_inh
-        inh = _fft().irfftn(f, s=self.shape, overwrite_x=True)
+        inh = _fft().irfftn(f, s=self.shape, overwrite_x=True, workers=1)
         n, total = rectify_dense(b3.reshape(-1), inh.reshape(-1), self.lam, self.act, self._touched2)
+        return _normalise_cut(self.act, self._touched2, n, total, self.cutoff, self.idx)
+
+    def _dense_separable(self, buf, mark, touched, n_t):
+        k = self.k
+        nx, ny, nt = self.shape
+        b3, out, work = self._dense_b, self._dense_out, self._sep_work
+        n_ox, n_oy = occupied_axes(touched, n_t, ny, nt, self._flag_x, self._flag_y, self._occ_x, self._occ_y)
+        gather_dense(buf, mark, touched, n_t, b3.reshape(-1))
+        occ_x, occ_y = self._occ_x, self._occ_y
+        if not k.identity_exc:
+            f = k.separable("exc")
+            separable_convolve(b3, self._all_x, nx, self._all_y, ny, f.fwd_x, f.back_x, f.fwd_y, f.back_y,
+                               f.circ_t, work, out)
+            b3.reshape(-1)[:] = out
+            occ_x, occ_y, n_ox, n_oy = self._all_x, self._all_y, nx, ny
+        f = k.separable("inh")
+        separable_convolve(b3, occ_x, n_ox, occ_y, n_oy, f.fwd_x, f.back_x, f.fwd_y, f.back_y, f.circ_t,
+                           work, out)
+        n, total = rectify_subgrid(b3, out, occ_x, n_ox, occ_y, n_oy, self.lam, self.act, self._touched2)
         return _normalise_cut(self.act, self._touched2, n, total, self.cutoff, self.idx)
 
     def step(self, motion=None, energy=None):
@@ -603,5 +840,8 @@ class GridCellNetwork:
 
 
 __all__ = ["GridCellNetwork", "Kernels", "layer_shifts", "move_scatter", "move_reference", "inject_scan",
-           "excite_scatter", "inhibit_normalise_sparse", "rectify_dense", "gather_dense", "compressed_cost", "dynamics_reference", "top_fraction",
+           "excite_scatter", "inhibit_normalise_sparse", "rectify_dense", "gather_dense", "compressed_cost",
+           "dynamics_reference", "top_fraction", "SeparableFactors", "circulant_eigenbasis", "separable_convolve",
+           "occupied_axes", "rectify_subgrid", "separable_reference",
+           "separable_work_size",
            "decode_pose", "wrapped_gaussian_table", "excitation_radius"]

@@ -25,8 +25,10 @@ class GridCells(Group):
     0.5 m × 0.5 m × 20°, σ_e = 0.001 cell, σ_i = (7, 7, 2.5) cells, cut-off 0.001)
     and V-A (t_GCN = 10 %). One step is move (the ``motion`` input) → injection →
     dynamics. The dynamics run on the sparse set of active cells (exact separable
-    convolution on the grid of occupied coordinates) and fall back to a dense FFT
-    when that would cost more than ``sparse_work`` multiply–adds. Kernels in
+    convolution on the grid of occupied coordinates) and fall back to a dense
+    path when that would cost more than ``sparse_work`` multiply–adds: three
+    1-D circular convolutions on float32 (``dense_method: separable``, the
+    faster measured) or a float32 real FFT (``fft``). Kernels in
     :mod:`groups.entorhinal.attractor`.
 
     Choices (the paper is silent): the inhibition gain λ (default 1, both kernels
@@ -55,7 +57,9 @@ class GridCells(Group):
         "start": Param([0.0, 0.0, 0.0], list, item=float, length=3, unit="cells",
                        doc="(i, j, l) of the initial packet (fractional cells)"),
         "sparse_work": Param(2_000_000, int, low=0,
-                             doc="multiply–adds of the sparse path above which the dense FFT path runs"),
+                             doc="multiply–adds of the sparse path above which the dense path runs"),
+        "dense_method": Param("separable", str, choices=("separable", "fft"),
+                              doc="dense fallback: three 1-D convolutions (numba, float32) or a float32 FFT"),
         "motion_dt": Param(0.0, float, low=0, unit="s",
                            doc="0: the motion input is a displacement; > 0: a velocity, times this step"),
         "decode_window": Param(8, int, low=1, unit="cells", doc="half-width of the window of the pose read-out"),
@@ -83,7 +87,7 @@ class GridCells(Group):
                                  f"{int(np.prod(info.shape))} values; expected one per grid cell ({n})")
         p = self.p
         self.net = GridCellNetwork(self.shape, p.cell_size, p.sigma_exc, p.sigma_inh, p.inhibition,
-                                   p.cutoff, p.sparse_work)
+                                   p.cutoff, p.sparse_work, p.dense_method)
         self.net.reset(p.start)
         self.code_prev = np.zeros(0, np.int64)   # cells set in the outputs (cleared sparsely)
         self.out_prev = np.zeros(0, np.int64)

@@ -22,7 +22,17 @@ Storage (arrays, never Python lists; everything grows by doubling, so memory is
 linear in the columns and connections learned):
 - feed-forward connections: one packed bitset row per column, ``ff_bits``
   (capacity × ⌈|I|/64⌉ uint64) — 1 KiB per column for an 8,192-bit input, less
-  than 800 int16 indices, and the overlap is a popcount of AND-ed words;
+  than 800 int16 indices, and the overlap is a popcount of AND-ed words.
+  Measured against an inverted index (for each input bit, the columns
+  connected to it; the overlap accumulated over the active bits' columns):
+  with 25 %-dense sLSBH codes every active bit reaches ~n_conn/|I| ≈ 10 % of
+  all columns, so the index does Σ fan-out ≈ 200 scattered increments per
+  column per frame against 128 streamed AND+popcount words, and was 6× slower
+  (50,000 columns: 56–69 ms vs 10 ms; 250,000: 300 ms vs 52 ms). Neither is
+  flat in the column count on dense codes: the overlap must read what each
+  column stores (~1 KiB here; the information-theoretic minimum for 800 of the
+  2,048 bits of the creation frame is ~250 B), so the step is memory-bound and
+  linear in the columns (tools/bench_mcn.py);
 - PLCs: an edge pool ``plc_dst``/``plc_next`` chained from ``plc_head[cell]``
   (adjacency lists in arrays), plus ``out_deg[cell]``;
 - PSICs: an edge pool (``ps_src`` bit, ``ps_dst`` cell, ``ps_t`` creation step)

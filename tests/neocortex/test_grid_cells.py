@@ -3,8 +3,10 @@ sparse vs dense dynamics, energy injection, binary code."""
 import numpy as np
 import pytest
 
-from groups.entorhinal.attractor import (GridCellNetwork, Kernels, dynamics_reference, layer_shifts,
-                                         move_reference, move_scatter)
+from groups.entorhinal.attractor import (GridCellNetwork, Kernels, SeparableFactors, circulant_eigenbasis,
+                                         dynamics_reference, layer_shifts, move_reference, move_scatter,
+                                         occupied_axes, separable_convolve, separable_reference,
+                                         separable_work_size)
 from groups.entorhinal.grid_cells import GridCells
 from neurosim.testing import drive
 
@@ -60,11 +62,47 @@ def test_move_wraps_around():
     assert g.decode()[0] == pytest.approx(4 * 0.5, abs=1e-6)
 
 
+def test_circulant_eigenbasis_reproduces_the_circular_convolution():
+    t = Kernels((100, 100, 18), (0.001,) * 3, (7.0, 7.0, 2.5)).inh[0]
+    n = t.size
+    C = t[(np.arange(n)[:, None] - np.arange(n)[None, :]) % n]
+    U, s = circulant_eigenbasis(t)
+    assert U.shape[1] == 29                                    # σ = 7 of 100 cells: |k| ≤ 14
+    np.testing.assert_allclose(U.T @ U, np.eye(U.shape[1]), atol=1e-12)
+    np.testing.assert_allclose((U * s) @ U.T, C, atol=1e-9 * C.max())
+    U, s = circulant_eigenbasis(np.array([1.0, 0.5, 0.1, 0.1, 0.5]))   # odd n, full rank
+    assert U.shape == (5, 5)
+
+
+@pytest.mark.parametrize("shape", [SHAPE, (100, 100, 18), (9, 7, 5)])
+def test_separable_convolve_matches_numpy_reference_on_the_occupied_subgrid(shape):
+    rng = np.random.default_rng(4)
+    k = Kernels(shape, (0.001,) * 3, (7.0, 7.0, 2.5) if shape[0] > 10 else (1.5, 1.2, 0.9))
+    b = np.zeros(shape, np.float32)
+    cells = rng.choice(b.size, max(5, b.size // 200), replace=False)
+    b.reshape(-1)[cells] = rng.random(cells.size)
+    f = SeparableFactors(k.inh)
+    fx, fy = np.zeros(shape[0], bool), np.zeros(shape[1], bool)
+    ox, oy = np.zeros(shape[0], np.int64), np.zeros(shape[1], np.int64)
+    n_ox, n_oy = occupied_axes(np.sort(cells), cells.size, shape[1], shape[2], fx, fy, ox, oy)
+    assert set(ox[:n_ox]) == set(np.unravel_index(cells, shape)[0])
+    work = np.zeros(separable_work_size(shape), np.float32)
+    out = np.zeros(b.size, np.float32)
+    separable_convolve(b, ox, n_ox, oy, n_oy, f.fwd_x, f.back_x, f.fwd_y, f.back_y, f.circ_t, work, out)
+    ref = separable_reference(b, k.inh)
+    got = out[:n_ox * n_oy * shape[2]].reshape(n_ox, n_oy, shape[2])
+    np.testing.assert_allclose(got, ref[np.ix_(ox[:n_ox], oy[:n_oy])], atol=1e-6 * ref.max())
+    # the same as the 3-D FFT convolution with the dense kernel
+    fft = np.real(np.fft.ifftn(np.fft.fftn(b.astype(np.float64)) * np.fft.fftn(k.dense(k.inh))))
+    np.testing.assert_allclose(ref, fft, atol=1e-12)
+
+
 @pytest.mark.parametrize("sigma_exc", [(0.001, 0.001, 0.001), (1.0, 1.0, 0.7)])
-def test_sparse_step_equals_dense_fft_step(sigma_exc):
+@pytest.mark.parametrize("method", ["separable", "fft"])
+def test_sparse_step_equals_dense_fft_step(sigma_exc, method):
     kw = dict(shape=SHAPE, sigma_exc=sigma_exc, sigma_inh=(7.0, 7.0, 2.5), inhibition=3.0)
     sparse = GridCellNetwork(**kw, sparse_max=10 ** 12)
-    dense = GridCellNetwork(**kw, sparse_max=0)
+    dense = GridCellNetwork(**kw, sparse_max=0, dense_method=method)
     for g in (sparse, dense):
         g.reset((12.3, 7.6, 2.4))
     for t in range(12):
@@ -76,16 +114,21 @@ def test_sparse_step_equals_dense_fft_step(sigma_exc):
     assert sparse.n_act == dense.n_act > 1
 
 
-def test_dynamics_match_numpy_reference():
+@pytest.mark.parametrize("path", ["sparse", "separable", "fft"])
+def test_dynamics_match_numpy_reference(path):
     rng = np.random.default_rng(3)
     k = Kernels(SHAPE, (0.8, 0.8, 0.6), (7.0, 7.0, 2.5))
-    g = GridCellNetwork(SHAPE, sigma_exc=(0.8, 0.8, 0.6), inhibition=2.0, sparse_max=10 ** 12)
+    g = GridCellNetwork(SHAPE, sigma_exc=(0.8, 0.8, 0.6), inhibition=2.0,
+                        sparse_max=10 ** 12 if path == "sparse" else 0,
+                        dense_method="fft" if path == "fft" else "separable")
     b = _random_sparse(rng, 30) * 0.05
     for c in np.flatnonzero(b):
         g.inject_energy(b[c], c)
     g.run_dynamics()
+    assert g.last_path == ("sparse" if path == "sparse" else "dense")
+    # float64 sparse path: 1e-9; the dense paths run on float32
     np.testing.assert_allclose(g.act.reshape(SHAPE), dynamics_reference(b.reshape(SHAPE), k, 2.0, 0.001),
-                               atol=1e-9)
+                               atol=1e-9 if path == "sparse" else 2e-6)
     assert g.act.sum() == pytest.approx(1.0)
     assert g.act[g.act > 0].min() >= 0.001
 
