@@ -94,6 +94,93 @@ def confusion(tp, fp, fn) -> dict:
             "f1": 2 * p * r / (p + r) if p + r else 0.0}
 
 
+#: view-cell thresholds σ_th swept on Nordland: two looser ones, the St Lucia 0.085, the paper's
+#: 0.07 and tighter ones
+SWEEP = (0.12, 0.10, 0.085, 0.07, 0.06, 0.05, 0.04, 0.03, 0.02)
+
+
+def score_winter(new, vid, frames, created_frame, tol) -> dict:
+    """TP/FP/FN of the winter matches: TP when the matched template was created in
+    summer within ±tol of the same frame number; a winter frame without a match is a FN."""
+    tp = fp = fn = fp_winter = 0
+    for k in range(len(vid)):
+        if new[k] or vid[k] < 0:
+            fn += 1
+            continue
+        season, f = created_frame.get(int(vid[k]), ("?", -10 ** 9))
+        if season == "summer" and abs(f - int(frames[k])) <= tol:
+            tp += 1
+        else:
+            fp += 1
+            fp_winter += season == "winter"
+    return {**confusion(tp, fp, fn), "fp_to_winter_templates": fp_winter}
+
+
+def sweep_view_cells(views: dict, frames: dict, params: dict, thresholds, tol: int) -> list[dict]:
+    """Re-run ``ratslam.view_cells`` (``params`` as in the network but σ_th) on the
+    recorded template sequences (summer, then winter) for each threshold."""
+    from groups.ratslam.view_cells import ViewCells
+    from neurosim.testing import drive
+    rows = []
+    for thr in thresholds:
+        seq = np.concatenate([views["summer"], views["winter"]])
+        h = drive(ViewCells, {**params, "threshold": float(thr)}, {"view": [seq[0].copy()]}, size=len(seq) + 1)
+        new = np.zeros(len(seq), bool)
+        vid = np.zeros(len(seq), np.int64)
+        for k in range(len(seq)):
+            h.feed("view", seq[k])
+            h.step()
+            new[k] = h.out["new"][0]
+            vid[k] = h.out["id"][0]
+        n_s = len(views["summer"])
+        fr = np.concatenate([frames["summer"], frames["winter"]])
+        created = {}
+        for k in np.flatnonzero(new):
+            created[int(vid[k])] = ("summer" if k < n_s else "winter", int(fr[k]))
+        m = score_winter(new[n_s:], vid[n_s:], frames["winter"], created, tol)
+        rows.append({"threshold": float(thr), **m, "templates_summer": int(new[:n_s].sum()),
+                     "templates_winter": int(new[n_s:].sum())})
+    return rows
+
+
+def compare_sweeps(sweeps: dict) -> dict:
+    """Per threshold: does PCNN beat the plain template (F1; TP and FP)?"""
+    a, b = sweeps.get("ratslam"), sweeps.get("pcnn_ratslam")
+    if not a or not b:
+        return {}
+    per = []
+    for ra, rb in zip(a, b):
+        per.append({"threshold": ra["threshold"], "f1_plain": ra["f1"], "f1_pcnn": rb["f1"],
+                    "pcnn_higher_f1": rb["f1"] > ra["f1"],
+                    "pcnn_more_tp_fewer_fp": rb["tp"] > ra["tp"] and rb["fp"] < ra["fp"],
+                    "pcnn_higher_precision": rb["precision"] > ra["precision"]})
+    return {"per_threshold": per, "pcnn_beats_plain_f1_at_any": any(r["pcnn_higher_f1"] for r in per),
+            "pcnn_more_tp_fewer_fp_at_any": any(r["pcnn_more_tp_fewer_fp"] for r in per),
+            "best_f1_plain": max(r["f1"] for r in a), "best_f1_pcnn": max(r["f1"] for r in b)}
+
+
+def plot_sweep(path: Path, sweeps: dict):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    for name, rows in sweeps.items():
+        thr = [r["threshold"] for r in rows]
+        ax[0].plot(thr, [r["precision"] for r in rows], "o-", label=f"{name} precision")
+        ax[0].plot(thr, [r["recall"] for r in rows], "s--", label=f"{name} recall")
+        ax[1].plot(thr, [r["f1"] for r in rows], "o-", label=name)
+    for a in ax:
+        a.axvline(0.07, color="0.5", lw=0.8, ls=":")
+        a.axvline(0.085, color="0.5", lw=0.8, ls="--")
+        a.set_xlabel("view-cell threshold σ_th")
+        a.legend(fontsize=8)
+    ax[0].set_title("Nordland winter vs summer: precision / recall")
+    ax[1].set_title("F1 (dotted: paper 0.07, dashed: St Lucia 0.085)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 # ------------------------------------------------------------------ figures
 def plot_run(path: Path, title: str, traces: list[dict], gt_xy: np.ndarray, map_state: dict, boundaries=()):
     import matplotlib
@@ -155,7 +242,7 @@ def plot_metrics(path: Path, results: dict, title: str):
 # ---------------------------------------------------------------- nordland
 def eval_nordland(out: Path, quick: bool) -> dict:
     frames = [0, 300] if quick else None
-    results = {}
+    results, sweeps = {}, {}
     for name, path in NETWORKS.items():
         over = {"range": frames}
         nets, traces = {}, {}
@@ -164,7 +251,8 @@ def eval_nordland(out: Path, quick: bool) -> dict:
             if season == "winter":
                 carry_state(nets["summer"], net)
             traces[season] = run_net(net, None, f"{name} {season}",
-                                     extra=[("camera", "frame"), ("camera", "pose"), ("camera", "gt_valid")])
+                                     extra=[("camera", "frame"), ("camera", "pose"), ("camera", "gt_valid"),
+                                            ("template", "out")])
             nets[season] = net
         s, w = traces["summer"], traces["winter"]
         n_s = s["steps"]
@@ -178,17 +266,18 @@ def eval_nordland(out: Path, quick: bool) -> dict:
             for k in np.flatnonzero(tr["map.action"] == 1):
                 exp_created[int(tr["map.current"][k])] = (season, int(tr["camera.frame"][k]))
         tol = 20          # ±2 frames = ±20 s of video (frames are 10 s apart)
-        tp = fp = fn = fp_winter = 0
-        for k in range(w["steps"]):
-            if w["view.new"][k] or w["view.id"][k] < 0:
-                fn += 1
-                continue
-            season, f = created_frame.get(int(w["view.id"][k]), ("?", -10 ** 9))
-            if season == "summer" and abs(f - int(w["camera.frame"][k])) <= tol:
-                tp += 1
-            else:
-                fp += 1
-                fp_winter += season == "winter"
+        scored = score_winter(w["view.new"], w["view.id"], w["camera.frame"], created_frame, tol)
+        fp_winter = scored.pop("fp_to_winter_templates")
+        # the view cells alone at each threshold of SWEEP, on this network's templates
+        vp = nets["summer"].groups["view"].p
+        params = {k: vp[k] for k in ("shift", "step", "panoramic", "mean_prefilter", "prefilter_epsilon")}
+        t_sw = time.perf_counter()
+        sweeps[name] = sweep_view_cells({"summer": s["template.out"], "winter": w["template.out"]},
+                                        {"summer": s["camera.frame"], "winter": w["camera.frame"]},
+                                        params, SWEEP, tol)
+        sweep_s = time.perf_counter() - t_sw
+        own = [r for r in sweeps[name] if abs(r["threshold"] - vp.threshold) < 1e-12]
+        sweep_consistent = bool(own) and all(own[0][k] == scored[k] for k in ("tp", "fp", "fn"))
         summer_matches = int(np.sum(~s["view.new"].astype(bool)))
         summer_true = 0
         for k in np.flatnonzero(~s["view.new"].astype(bool)):
@@ -208,7 +297,8 @@ def eval_nordland(out: Path, quick: bool) -> dict:
         net = nets["winter"]
         m = net.groups["map"].map()
         results[name] = {
-            "metrics": confusion(tp, fp, fn), "winter_fp_to_winter_templates": fp_winter,
+            "metrics": scored, "winter_fp_to_winter_templates": fp_winter,
+            "threshold": float(vp.threshold), "sweep_reproduces_run": sweep_consistent, "sweep_s": sweep_s,
             "summer_matches": summer_matches, "summer_matches_within_2_frames": int(summer_true),
             "templates": int(net.groups["view"].out["count"][0]),
             "templates_summer": int(s["view.new"].sum()), "templates_winter": int(w["view.new"].sum()),
@@ -225,7 +315,16 @@ def eval_nordland(out: Path, quick: bool) -> dict:
         plot_run(out / f"nordland_{name}.png", f"Nordland {name}", [s, w], gt, m, boundaries=[n_s])
         print(name, json.dumps(results[name]["metrics"]), "reloc", reloc, flush=True)
     plot_metrics(out / "nordland_metrics.png", results, "Nordland winter vs summer")
-    return {"dataset": "nordland", "frames": frames or "all", "tolerance_frames": 2, "networks": results}
+    plot_sweep(out / "nordland_threshold_sweep.png", sweeps)
+    for name, rows in sweeps.items():
+        for r in rows:
+            print(f"{name:13s} σ_th={r['threshold']:.3f}  TP {r['tp']:4d}  FP {r['fp']:4d}  FN {r['fn']:4d}  "
+                  f"P {r['precision']:.3f}  R {r['recall']:.3f}  F1 {r['f1']:.3f}  "
+                  f"(FP to winter templates {r['fp_to_winter_templates']})", flush=True)
+    return {"dataset": "nordland", "frames": frames or "all", "tolerance_frames": 2, "networks": results,
+            "threshold_sweep": {"thresholds": list(SWEEP), "note": "view cells re-run on each network's recorded "
+                                "templates (summer then winter); the pose cells and map do not affect matches",
+                                "networks": sweeps, "pcnn_vs_plain": compare_sweeps(sweeps)}}
 
 
 # ------------------------------------------------------------- world-night

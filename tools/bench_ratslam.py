@@ -1,13 +1,18 @@
-"""RatSLAM benchmarks (St Lucia configuration): ms per frame of the local view
-cells at 1,000 and 10,000 stored templates (mean prefilter off and on), of the
-pose cells (attractor + path integration + best pose) and of the experience map
-(relaxation, 20 loops), and frames/s of the whole back end at 10,000 templates.
+"""RatSLAM benchmarks (St Lucia configuration), all measured in one run: the
+local view cells at 1,000 and 10,000 stored templates (mean prefilter off and
+on), the pose cells (attractor + path integration + best pose) on a settled
+packet and on a full grid, the experience map (a whole step: odometry, action,
+20 relaxation loops, outputs) at 1,000 and 10,000 experiences, and frames/s of
+the whole back end (view cells at 10,000 templates → pose cells → experience
+map) through the groups' ``step``.
 
 Targets from the issue (OpenRatSLAM's C++ core on this kind of machine ≈ 0.85 ms
 per frame for the pose cells and ≈ 3 µs per template): pose cells ≤ 0.3 ms,
 view matching ≤ 1.5 µs per template with the prefilter off, ≥ 200 frames/s at
-10,000 templates. ``run(quick)`` returns a flat dict; median over repeats,
-after a warm-up (numba compile excluded)."""
+10,000 templates. The machine is shared: every figure is timed in each of
+several interleaved rounds (so that a busy spell hits all of them alike) and
+the median over rounds is reported; compare figures of the same run.
+``run(quick)`` returns a flat dict; numba compile is excluded (warm-up)."""
 from __future__ import annotations
 
 import math
@@ -21,16 +26,6 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
-def _median_ms(fn, repeats: int) -> float:
-    fn()
-    ts = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t)
-    return statistics.median(ts) * 1e3
-
-
 def _view_cells(n_templates: int, prefilter: bool, rng):
     from groups.ratslam.view_cells import ViewCells
     from neurosim.testing import drive
@@ -38,8 +33,8 @@ def _view_cells(n_templates: int, prefilter: bool, rng):
               size=n_templates + 10)
     g = h.group
     # templates of random texture around a common mean (as real views: the prefilter passes most of them)
-    g.templates[:n_templates] = rng.random((n_templates, 10, 60), dtype=np.float32)
-    g.means[:n_templates] = g.templates[:n_templates].reshape(n_templates, -1).mean(1)
+    g.templates[:n_templates] = rng.random((n_templates, 600), dtype=np.float32)
+    g.means[:n_templates] = g.templates[:n_templates].mean(1)
     g.n_templates[...] = n_templates
     g.p._values["learn"] = False          # keep the library size fixed while timing
     return h
@@ -59,13 +54,15 @@ def _experience_map(n: int, rng):
     from groups.ratslam.experience_map import ExperienceMap
     from neurosim.testing import drive
     h = drive(ExperienceMap, {"max_experiences": n + 10, "max_links": 2 * n + 10},
-              {"odometry": [np.zeros(2, np.float32)], "pose": [np.zeros(3, np.float32)],
+              {"odometry": [np.array([0.4, 0.03], np.float32)], "pose": [np.array([15.0, 15.0, 0.0], np.float32)],
                "template": [np.array([0], np.int64)]})
     g = h.group
     ang = np.linspace(0, 2 * math.pi, n, endpoint=False)
     g.ex[:n] = 100 * np.cos(ang) + rng.normal(0, 1, n)
     g.ey[:n] = 100 * np.sin(ang) + rng.normal(0, 1, n)
     g.eth[:n] = ang + math.pi / 2
+    g.epc[:n] = (15.0, 15.0, 0.0)
+    g.evt[:n] = np.arange(n)
     g.n_exp[...] = n
     frm = np.r_[np.arange(n - 1), np.arange(50, n, 50)]
     to = np.r_[np.arange(1, n), np.arange(50, n, 50) - 50 + 1]
@@ -76,86 +73,144 @@ def _experience_map(n: int, rng):
     g.lface[:m] = 2 * math.pi / n
     g.order[:m] = np.argsort(frm, kind="stable")
     g.n_links[...] = m
+    g.cur[...] = 0
+    g.prev_vt[...] = 0                    # template 0 at experience 0's pose: no new experience while timing
     return g
+
+
+def _timed(fn, batch: int) -> float:
+    """Median seconds of one call over a batch (after the caller's warm-up)."""
+    ts = []
+    for _ in range(batch):
+        t = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t)
+    return statistics.median(ts)
 
 
 def run(quick: bool = False) -> dict:
     import groups  # noqa: F401  (registers the types)
+    from groups.ratslam.pose_cells import (attractor_kernel, find_best_kernel, path_integration_kernel,
+                                           work_buffer)
     rng = np.random.default_rng(0)
-    rep = 5 if quick else 30
-    out: dict = {}
+    rounds = 5 if quick else 15
+    items: dict[str, tuple] = {}          # name → (callable, batch, scale to report)
     for n in (1000, 10000):
         for pf in (False, True):
-            h = _view_cells(n, pf, rng)
-            ms = _median_ms(h.group.step, rep)
             tag = "prefilter" if pf else "noprefilter"
-            out[f"view_ms_per_frame_{n}_{tag}"] = round(ms, 4)
-            out[f"view_us_per_template_{n}_{tag}"] = round(ms * 1e3 / n, 4)
-    out["view_us_per_template"] = out["view_us_per_template_10000_noprefilter"]
-    h = _pose_cells(rng)
-    g = h.group
-    out["posecells_ms_per_frame"] = round(_median_ms(g.step, rep * 10), 4)
-    out["posecells_box_cells"] = int(g.out["box"][0])
-    b0, b1, b2 = g._bufs
-    from groups.ratslam.pose_cells import attractor_kernel, path_integration_kernel
-    out["posecells_attractor_ms"] = round(_median_ms(
-        lambda: attractor_kernel(g.cells, g._we, g._wi, g.p.global_inhib, b0, b1, b2), rep * 10), 4)
-    out["posecells_path_integration_ms"] = round(_median_ms(
-        lambda: path_integration_kernel(g.cells, b0, 0.4, 0.03), rep * 10), 4)
-    # worst case: activity everywhere (the box is the whole grid)
-    full = np.random.default_rng(1).random(g.cells.shape)
+            items[f"view_ms_per_frame_{n}_{tag}"] = (_view_cells(n, pf, rng).group.step, 3)
+    ph = _pose_cells(rng)
+    pose = ph.group
+    items["posecells_ms_per_frame"] = (pose.step, 50)
+    # the pieces, on a copy of the settled packet (each call from the same state)
+    settled = pose.cells.copy()
+    P = settled.copy()
+    bufs = [work_buffer(P.shape) for _ in range(3)]
+    tmp = np.zeros(P.shape)
+
+    def attractor():
+        np.copyto(P, settled)
+        attractor_kernel(P, pose._we, pose._wi, pose.p.global_inhib, *bufs)
+
+    def integration():
+        np.copyto(P, settled)
+        path_integration_kernel(P, tmp, 0.4, 0.03)
+
+    def best():
+        find_best_kernel(settled, 3)
+    items["posecells_attractor_ms"] = (attractor, 50)
+    items["posecells_path_integration_ms"] = (integration, 50)
+    items["posecells_find_best_full_grid_ms"] = (best, 50)
+    full = np.random.default_rng(1).random(P.shape)
     full /= full.sum()
 
-    def dense():
-        np.copyto(g.cells, full)
-        attractor_kernel(g.cells, g._we, g._wi, 0.0, b0, b1, b2)
-    out["posecells_attractor_full_grid_ms"] = round(_median_ms(dense, rep), 4)
+    def dense():                          # worst case: activity everywhere (the box is the whole grid)
+        np.copyto(P, full)
+        attractor_kernel(P, pose._we, pose._wi, 0.0, *bufs)
+    items["posecells_attractor_full_grid_ms"] = (dense, 5)
     for n in (1000, 10000):
         em = _experience_map(n, rng)
-        out[f"expmap_relax_ms_{n}_experiences"] = round(_median_ms(em.relax, max(3, rep // 3)), 4)
-    # the whole back end (view cells at 10k templates → pose cells → experience map)
+        items[f"expmap_ms_per_frame_{n}_experiences"] = (em.step, 3)
+        items[f"expmap_relax_ms_{n}_experiences"] = (em.relax, 3)
+    # the whole back end through the groups' steps: view cells at 10k templates (prefilter on, as
+    # in the networks) → pose cells → experience map (2,000 experiences)
     vh = _view_cells(10000, True, rng)
-    ph = _pose_cells(rng)
-    em = _experience_map(2000, rng)
-    view, pose = vh.group, ph.group
+    view = vh.group
+    net_pose = _pose_cells(rng)
+    emh_g = _experience_map(2000, rng)
     views = rng.random((64, 10, 60), dtype=np.float32)
+    counter = [0]
 
-    def frame(i=[0]):
-        vh.feed("view", views[i[0] % 64])
-        i[0] += 1
+    def frame():
+        vh.feed("view", views[counter[0] % 64])
+        counter[0] += 1
         view.step()
-        vt = int(view.out["id"][0])
-        if vt >= 0:
-            pose.on_view_template(vt, 0.0)
-        pose.on_odo(0.4, 0.03)
-        em.on_odo(0.4, 0.03)
-        em.get_action(pose.best, max(vt, 0), 0.0)
-        em.relax()
-    ms = _median_ms(frame, rep)
-    out["network_ms_per_frame_10k_templates"] = round(ms, 4)
+        net_pose.feed("template", view.out["id"])
+        net_pose.group.step()
+        emh_g.step()                       # reads its own fixed inputs (pose, template 0)
+    items["network_ms_per_frame_10k_templates"] = (frame, 3)
+    for fn, _ in items.values():          # warm-up: numba compile, caches
+        fn()
+    samples = {k: [] for k in items}
+    for _ in range(rounds):
+        for k, (fn, batch) in items.items():
+            samples[k].append(_timed(fn, batch))
+    out: dict = {"rounds": rounds}
+    for k, v in samples.items():
+        out[k] = round(statistics.median(v) * 1e3, 4)
+        out[k + "_spread"] = round((max(v) - min(v)) / statistics.median(v), 3)
+    for n in (1000, 10000):
+        for tag in ("noprefilter", "prefilter"):
+            out[f"view_us_per_template_{n}_{tag}"] = round(out[f"view_ms_per_frame_{n}_{tag}"] * 1e3 / n, 4)
+    out["view_us_per_template"] = out["view_us_per_template_10000_noprefilter"]
+    out["view_us_per_template_1000"] = out["view_us_per_template_1000_noprefilter"]
+    out["view_us_per_template_10000"] = out["view_us_per_template_10000_noprefilter"]
+    out["expmap_ms_1000"] = out["expmap_ms_per_frame_1000_experiences"]
+    out["expmap_ms_10000"] = out["expmap_ms_per_frame_10000_experiences"]
+    out["posecells_box_cells"] = int(pose.out["box"][0])
+    ms = out["network_ms_per_frame_10k_templates"]
     out["fps_at_10k_templates"] = round(1e3 / ms, 1)
+    # the same frame assembled from the parts measured in this run (prefilter on passes every template here)
+    parts = out["view_ms_per_frame_10000_prefilter"] + out["posecells_ms_per_frame"]
+    out["network_view_share"] = round(out["view_ms_per_frame_10000_prefilter"] / ms, 3)
+    # what the frame costs beyond its parts (feeds, group plumbing, a busier pose-cell packet)
+    out["network_overhead_ms"] = round(ms - parts - _em_2000_estimate(out), 4)
+    out["fps_at_10k_templates_10k_experiences"] = round(
+        1e3 / (out["view_ms_per_frame_10000_prefilter"] + out["posecells_ms_per_frame"] + out["expmap_ms_10000"]), 1)
+    out["target_posecells_0.3ms"] = out["posecells_ms_per_frame"] <= 0.3
+    out["target_view_1.5us"] = out["view_us_per_template"] <= 1.5
+    out["target_200fps"] = out["fps_at_10k_templates"] >= 200
     # the YAML network on real frames, if the data is there (engine overhead included)
     try:
         from neurosim.data import data_root
         if data_root(required=False) is not None:
+            from neurosim import EndOfData
             from neurosim.network import build
             from neurosim.spec import load_spec
             root = Path(__file__).resolve().parents[1]
-            net = build(load_spec(root / "networks" / "ratslam.yaml", {"range": [0, 400 if not quick else 100]}))
+            net = build(load_spec(root / "networks" / "ratslam.yaml", {"range": [0, 400 if not quick else 150]}))
             net.step()
+            boxes = []
             t = time.perf_counter()
             k = 0
-            from neurosim import EndOfData
             try:
                 while True:
                     net.step()
+                    boxes.append(int(net.groups["pose"].out["box"][0]))
                     k += 1
             except EndOfData:
                 pass
             out["ratslam_yaml_nordland_steps_per_s"] = round(k / (time.perf_counter() - t), 1)
+            out["ratslam_yaml_nordland_posecell_box_median"] = float(np.median(boxes))
     except Exception as e:        # pragma: no cover  (a benchmark never fails on missing data)
         out["ratslam_yaml_nordland_error"] = str(e)
     return out
+
+
+def _em_2000_estimate(out: dict) -> float:
+    """Experience-map step at 2,000 experiences, interpolated (linear in links)."""
+    a, b = out["expmap_ms_per_frame_1000_experiences"], out["expmap_ms_per_frame_10000_experiences"]
+    return a + (b - a) * (2000 - 1000) / 9000
 
 
 if __name__ == "__main__":

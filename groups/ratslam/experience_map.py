@@ -28,7 +28,12 @@ def wrap_pi(a):
 
 @njit(nogil=True, cache=True)
 def _wrap(a):
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+    """(a + π) mod 2π − π, bit for bit; the modulo (the costly part of a relaxation
+    sweep) is skipped when a + π is already in [0, 2π), where it is the identity."""
+    b = a + math.pi
+    if 0.0 <= b < 2.0 * math.pi:
+        return b - math.pi
+    return b % (2.0 * math.pi) - math.pi
 
 
 @njit(nogil=True, cache=True)

@@ -26,69 +26,126 @@ NOT_COMPARED = np.float32(1e9)
 
 
 # ----------------------------------------------------------------- kernels
-@njit(nogil=True, cache=True, fastmath=True)
-def match_kernel(T, means, n, view, view_mean, shift, step, panoramic, prefilter, prefilter_threshold, d_out):
-    """Eq. 9 over every stored template k < n and every column shift, eq. 10.
+@njit(nogil=True, cache=True)
+def shifted_views(view, shift, step, panoramic, V):
+    """The view as flat copies for the comparison (built once per frame), in the
+    templates' column-major layout (pixel (r, c) at c·ny + r, so that a column
+    shift is a contiguous run).
 
     Non-panoramic (OpenRatSLAM): the view's central columns [shift, X − shift)
-    are compared with the template's columns [o, o + X − 2·shift), o = 0, step,
-    …, 2·shift; panoramic: every column, the template read at (c + s) mod X for
-    s = −shift … shift. d(k, s) = mean absolute difference over the compared
-    pixels; d(k) = min_s d(k, s) is written in ``d_out[k]`` (NOT_COMPARED for a
-    template the mean prefilter rejects: |mean_k − mean| > prefilter_threshold).
-    Returns (b, d(b), s*), b = −1 when nothing was compared."""
+    are compared with the template's columns [o, o + X − 2·shift), o = q·step —
+    one copy V[0] of those columns, met by the template's flat run starting at
+    o·ny. Panoramic: V[q] is the view rotated by s = q·step − shift columns,
+    V[q][((c + s) mod X)·ny + r] = view[r, c], compared with the whole template.
+    Either way each comparison is one contiguous flat sum, so the inner loop
+    vectorises."""
     ny, nx = view.shape
-    best_k = -1
-    best_d = 1e300
-    best_s = 0
+    n_q = V.shape[0]
     if panoramic:
-        count = ny * nx
-    else:
-        count = ny * (nx - 2 * shift)
-    inv = 1.0 / count
-    w = nx - 2 * shift
-    # panoramic: the view rotated by every shift, once per frame, so that each
-    # template is compared with flat contiguous copies (vectorised inner loop)
-    n_off = (2 * shift) // step + 1
-    if panoramic:
-        vs = np.empty((n_off, ny, nx), np.float32)
-        for q in range(n_off):
+        for q in range(n_q):
             s = q * step - shift
-            for r in range(ny):
-                for c in range(nx):
-                    vs[q, r, (c + s) % nx] = view[r, c]
+            for c in range(nx):
+                d = ((c + s) % nx) * ny
+                for r in range(ny):
+                    V[q, d + r] = view[r, c]
     else:
-        vs = np.empty((1, ny, w), np.float32)
-        for r in range(ny):
-            for j in range(w):
-                vs[0, r, j] = view[r, shift + j]
+        w = nx - 2 * shift
+        for j in range(w):
+            for r in range(ny):
+                V[0, j * ny + r] = view[r, shift + j]
+
+
+@njit(nogil=True, cache=True, fastmath=True)
+def match_kernel(T, means, n, V, n_off, t_step, count, view_mean, prefilter, prefilter_threshold, cand, d_out):
+    """Eq. 9 over every stored template k < n (rows of the 2-D template array
+    ``T`` (capacity, ny·nx), column-major) and every column shift q < n_off, eq. 10:
+
+        d(k, q) = (1/count) Σ_{i < count} |V[q·u, i] − T[k, q·t_step + i]|,   d(k) = min_q d(k, q)
+
+    with V from :func:`shifted_views` (u = 1 when it holds one copy per shift
+    (panoramic, t_step = 0), else u = 0 and t_step = ny·step: the template run
+    moves with the shift). The sum over i is contiguous float32 (SIMD); four
+    templates share each load of V (templates are taken four at a time, the
+    last block padded, so identical templates get identical sums). Every term
+    is the one of the plain per-column comparison, only summed in another
+    order (d agrees to float32 rounding; a shift tie may fall either way). No
+    early exit on a partial sum, so that every d(k) stays exact
+    (``differences``). ``d_out[k]`` = d(k), NOT_COMPARED for a template the
+    mean prefilter rejects (|mean_k − mean| > prefilter_threshold); ``cand`` is
+    an int64 work array (capacity + 4,). Ties go to the lowest shift, then the
+    lowest template. Returns (b, d(b), q*), b = −1 when nothing was compared."""
+    L = count
+    per_shift = V.shape[0] > 1
+    inv = 1.0 / count
+    big = np.float32(3.4e38)
+    # candidates (the mean prefilter), in template order
+    nc = 0
     for k in range(n):
         if prefilter and abs(means[k] - view_mean) > prefilter_threshold:
             d_out[k] = NOT_COMPARED
-            continue
-        kd = np.float32(3.4e38)
-        ks = 0
+        else:
+            cand[nc] = k
+            nc += 1
+    # pad the list to whole blocks of four with the last candidate (its results are
+    # dropped), so that every template is summed by the same code, in the same order
+    nb = (nc + 3) // 4 * 4
+    for g in range(nc, nb):
+        cand[g] = cand[nc - 1]
+    best_k = -1
+    best_d = 1e300
+    best_q = 0
+    for g in range(0, nb, 4):
+        k0 = cand[g]
+        k1 = cand[g + 1]
+        k2 = cand[g + 2]
+        k3 = cand[g + 3]
+        m0 = big
+        m1 = big
+        m2 = big
+        m3 = big
+        q0 = 0
+        q1 = 0
+        q2 = 0
+        q3 = 0
         for q in range(n_off):
-            o = q * step
-            acc = np.float32(0.0)
-            if panoramic:
-                for r in range(ny):
-                    for c in range(nx):
-                        acc += abs(vs[q, r, c] - T[k, r, c])
-            else:
-                for r in range(ny):
-                    for j in range(w):
-                        acc += abs(vs[0, r, j] - T[k, r, o + j])
-            if acc < kd:
-                kd = acc
-                ks = o - shift
-        dk = kd * inv
-        d_out[k] = dk
-        if dk < best_d:
-            best_d = dk
-            best_k = k
-            best_s = ks
-    return best_k, best_d, best_s
+            vq = V[q] if per_shift else V[0]
+            o = q * t_step
+            t0 = T[k0, o:o + L]
+            t1 = T[k1, o:o + L]
+            t2 = T[k2, o:o + L]
+            t3 = T[k3, o:o + L]
+            a0 = np.float32(0.0)
+            a1 = np.float32(0.0)
+            a2 = np.float32(0.0)
+            a3 = np.float32(0.0)
+            for i in range(L):
+                v = vq[i]
+                a0 += abs(v - t0[i])
+                a1 += abs(v - t1[i])
+                a2 += abs(v - t2[i])
+                a3 += abs(v - t3[i])
+            if a0 < m0:
+                m0 = a0
+                q0 = q
+            if a1 < m1:
+                m1 = a1
+                q1 = q
+            if a2 < m2:
+                m2 = a2
+                q2 = q
+            if a3 < m3:
+                m3 = a3
+                q3 = q
+        for j, (kk, mk, qk) in enumerate(((k0, m0, q0), (k1, m1, q1), (k2, m2, q2), (k3, m3, q3))):
+            if g + j >= nc:
+                break
+            dk = mk * inv
+            d_out[kk] = dk
+            if dk < best_d:
+                best_d = dk
+                best_k = kk
+                best_q = qk
+    return best_k, best_d, best_q
 
 
 def match_reference(T, view, shift, step=1, panoramic=False, means=None, prefilter_threshold=None):
@@ -160,7 +217,12 @@ class ViewCells(Group):
     panoramic views (360° images, e.g. the synthetic world) compare every column
     with the template rotated circularly. The mean prefilter (OpenRatSLAM's fast
     rejection) skips template k when |mean(p^k) − mean(p)| > σ_th + ε, ε = 0.005.
-    All templates and shifts are compared in one numba kernel.
+    All templates and shifts are compared in one numba kernel: the view is copied
+    once per frame into flat copies in the templates' column-major layout (one
+    per shift when panoramic, else the compared window, which a shift meets as
+    a contiguous run of the template), and each template (a row of one
+    preallocated 2-D array) is compared with them over contiguous float32
+    (SIMD) sums.
 
     Size: the capacity (templates that can be stored, default 10,000). When it is
     full the view cells keep matching and report the best template as active.
@@ -199,10 +261,20 @@ class ViewCells(Group):
             raise BuildError(f"group '{self.name}' (ratslam.view_cells): shift = {self.p.shift} exceeds half "
                              f"the width of the panoramic view ({nx} columns)")
         cap = self.n
-        self.templates = np.zeros((cap, ny, nx), np.float32)
+        # one preallocated 2-D array: template k is the flat row templates[k] (ny·nx), column-major
+        # (pixel (r, c) at c·ny + r) so that a column shift is a contiguous run
+        self.templates = np.zeros((cap, ny * nx), np.float32)
         self.means = np.zeros(cap, np.float32)
         self.n_templates = np.zeros((), np.int64)
         self._d = np.full(cap, NOT_COMPARED, np.float32)
+        n_off = (2 * self.p.shift) // self.p.step + 1
+        self._n_off = n_off
+        # the view in the templates' layout: one copy per shift (panoramic) or one window
+        self._shifted = np.zeros((n_off, ny * nx) if self.p.panoramic else (1, ny * (nx - 2 * self.p.shift)),
+                                 np.float32)
+        self._t_step = 0 if self.p.panoramic else ny * self.p.step
+        self._count = ny * nx if self.p.panoramic else ny * (nx - 2 * self.p.shift)
+        self._cand = np.zeros(cap + 4, np.int64)
         return _view_ports(cap)
 
     @property
@@ -210,14 +282,23 @@ class ViewCells(Group):
         """d(k) of the last step for every stored template (NOT_COMPARED where skipped)."""
         return self._d[: int(self.n_templates)]
 
+    def template_images(self) -> np.ndarray:
+        """The stored templates as images (n, ny, nx) (a view of the column-major 2-D array)."""
+        ny, nx = self._view_shape
+        return self.templates[: int(self.n_templates)].reshape(-1, nx, ny).transpose(0, 2, 1)
+
     def step(self):
         p = self.p
-        view = np.ascontiguousarray(self.x("view"), dtype=np.float32).reshape(self._view_shape)
+        view = self.x("view")
+        if view.dtype != np.float32 or not view.flags.c_contiguous:
+            view = np.ascontiguousarray(view, dtype=np.float32)
+        view = view.reshape(self._view_shape)
         vmean = float(view.mean())
-        n = int(self.n_templates)
-        b, db, s = match_kernel(self.templates, self.means, n, view, vmean, p.shift, p.step, p.panoramic,
-                                p.mean_prefilter, p.threshold + p.prefilter_epsilon, self._d)
-        self._decide(view, vmean, b, db, s)
+        shifted_views(view, p.shift, p.step, p.panoramic, self._shifted)
+        b, db, q = match_kernel(self.templates, self.means, int(self.n_templates), self._shifted, self._n_off,
+                                self._t_step, self._count, vmean, p.mean_prefilter,
+                                p.threshold + p.prefilter_epsilon, self._cand, self._d)
+        self._decide(view, vmean, b, db, q * p.step - p.shift if b >= 0 else 0)
 
     def _decide(self, view, vmean, b, db, s):
         """Eq. 11 and the one-shot storage of a novel view; fills the outputs."""
@@ -226,7 +307,7 @@ class ViewCells(Group):
         out = self.out
         novel = b < 0 or db > p.threshold
         if novel and p.learn and n < self.n:
-            self.templates[n] = view
+            self.templates[n] = view.T.reshape(-1)     # column-major
             self.means[n] = vmean
             self.n_templates[...] = n + 1
             active, s_act, is_new = n, 0, True
@@ -250,7 +331,7 @@ class ViewCells(Group):
         p = self.p
         view = np.asarray(self.x("view"), np.float32).reshape(self._view_shape)
         n = int(self.n_templates)
-        _, b, db, s = match_reference(self.templates[:n], view, p.shift, p.step, p.panoramic,
+        _, b, db, s = match_reference(self.template_images(), view, p.shift, p.step, p.panoramic,
                                       self.means[:n] if p.mean_prefilter else None,
                                       p.threshold + p.prefilter_epsilon if p.mean_prefilter else None)
         self._decide(view, float(view.mean()), b, db, s)
@@ -356,4 +437,4 @@ class ExternalViewCells(Group):
         return 50
 
 
-__all__ = ["ViewCells", "ExternalViewCells", "match_kernel", "match_reference", "NOT_COMPARED"]
+__all__ = ["ViewCells", "ExternalViewCells", "match_kernel", "match_reference", "shifted_views", "NOT_COMPARED"]

@@ -143,3 +143,18 @@ def test_relaxation_on_newcollege_graph_reduces_link_error(shared_data):
     assert np.median(e1[loop]) < 0.05
     assert np.mean(e1[loop]) < 0.3 * np.mean(e0[loop])
     assert np.median(e1[~loop]) < 0.05
+
+
+def test_kernel_wrap_is_the_modulo_bit_for_bit():
+    """The relaxation's wrap skips the modulo where it is the identity: the same
+    bits as (a + π) mod 2π − π, at the edges and far out."""
+    from groups.ratslam.experience_map import _wrap
+    rng = np.random.default_rng(0)
+    edge = [math.pi, -math.pi, np.nextafter(math.pi, 0), np.nextafter(-math.pi, 0), np.nextafter(math.pi, 4),
+            0.0, -0.0, 2 * math.pi, -2 * math.pi, 3 * math.pi, 1e300, -1e300]
+    for a in edge + list(rng.normal(0, 10, 2000)) + list(rng.uniform(-math.pi, math.pi, 2000)):
+        assert _wrap(float(a)) == wrap_pi_py(float(a)), a
+
+
+def wrap_pi_py(a):
+    return (a + math.pi) % (2 * math.pi) - math.pi

@@ -7,7 +7,7 @@ import pytest
 
 from groups.ratslam.pose_cells import (PoseCells, attractor_kernel, attractor_reference, find_best_kernel,
                                        find_best_reference, gaussian_1d, gaussian_3d, path_integration_kernel,
-                                       path_integration_reference)
+                                       path_integration_reference, pose_step_kernel, work_buffer)
 from neurosim.testing import drive
 
 DIMS = (30, 30, 36)
@@ -23,7 +23,7 @@ def _packet(centre, dims=DIMS, spread=1.5, seed=0):
 
 
 def _attract(P):
-    bufs = [np.zeros(P.shape) for _ in range(3)]
+    bufs = [work_buffer(P.shape) for _ in range(3)]
     Q = P.copy()
     attractor_kernel(Q, gaussian_1d(7, 1.0), gaussian_1d(5, 2.0), 0.00002, *bufs)
     return Q
@@ -137,3 +137,49 @@ def test_injection_sequence_relocalises():
         h.feed("template", np.array([k], np.int64))
         h.step()
     assert np.unravel_index(np.argmax(g.cells), DIMS) == (15, 15, 0)
+
+
+def test_attractor_whole_theta_axis_equals_dense():
+    """Activity spread over every θ layer: the box wraps the whole θ axis (the
+    circular branch of the convolutions and of the θ padding)."""
+    P = np.zeros(DIMS)
+    rng = np.random.default_rng(7)
+    P[12:15, 4:7, :] = rng.uniform(0.1, 1.0, (3, 3, DIMS[2]))
+    P[0, 29, 3] = 0.2                                      # and one cell across the x, y wraps
+    P /= P.sum()
+    np.testing.assert_allclose(_attract(P), attractor_reference(P, 7, 1.0, 5, 2.0, 0.00002), atol=1e-12)
+
+
+def test_pose_step_kernel_is_the_three_kernels():
+    """The fused step (attractor, path integration and arg-max inside the packet's
+    box) gives bit for bit the separate kernels, over steps with
+    injections far from the packet (several packets, boxes across the wraps)."""
+    we, wi = gaussian_1d(7, 1.0), gaussian_1d(5, 2.0)
+    rng = np.random.default_rng(3)
+    A = np.zeros(DIMS)
+    A[28, 1, 34] = 1.0
+    B = A.copy()
+    bufs_a = [work_buffer(DIMS) for _ in range(3)]
+    bufs_b = [work_buffer(DIMS) for _ in range(3)]
+    tmp, tmp_a = np.zeros(DIMS), np.zeros(DIMS)
+    box = np.zeros(6, np.int64)
+    idx = [np.zeros(d, np.int64) for d in DIMS]
+    occ = [np.zeros(d, np.bool_) for d in DIMS]
+    wrap = np.zeros((4, max(DIMS)), np.int64)
+    pv = np.zeros((3, max(DIMS)))
+    for step in range(120):
+        if step % 15 == 7:
+            c = tuple(int(rng.integers(0, d)) for d in DIMS)
+            A[c] += 0.1
+            B[c] += 0.1
+        v, w = float(rng.normal(0.6, 1.2)), float(rng.normal(0, 1.5))
+        attractor_kernel(A, we, wi, 0.00002, *bufs_a)
+        path_integration_kernel(A, tmp_a, v, w)
+        best_a = find_best_kernel(A, 3)
+        _, x, y, t = pose_step_kernel(B, we, wi, 0.00002, *bufs_b, tmp, v, w, 3, box, *idx, *occ, wrap, pv)
+        assert np.array_equal(A, B), step
+        assert (x, y, t) == best_a
+        assert not tmp.any()                               # the work array is left zero
+    ref = attractor_reference(B, 7, 1.0, 5, 2.0, 0.00002)  # and the attractor still matches the dense one
+    attractor_kernel(B, we, wi, 0.00002, *bufs_b)
+    np.testing.assert_allclose(B, ref, atol=1e-12)

@@ -1,29 +1,69 @@
 """Local view cells: the numba matcher against the numpy reference, recognition
 of a template at a shifted column, novelty, the mean prefilter."""
+import re
+
 import numpy as np
 import pytest
 
-from groups.ratslam.view_cells import NOT_COMPARED, ExternalViewCells, ViewCells, match_kernel, match_reference
+from groups.ratslam.view_cells import (NOT_COMPARED, ExternalViewCells, ViewCells, match_kernel, match_reference,
+                                       shifted_views)
 from neurosim.testing import drive
 
 
-def _run_kernel(T, view, shift, panoramic=False, prefilter=False, thr=0.0):
-    d = np.full(len(T), NOT_COMPARED, np.float32)
-    means = T.reshape(len(T), -1).mean(1).astype(np.float32)
-    b, db, s = match_kernel(T, means, len(T), view, float(view.mean()), shift, 1, panoramic, prefilter, thr, d)
-    return d, b, db, s
+def _run_kernel(T, view, shift, panoramic=False, prefilter=False, thr=0.0, step=1):
+    n, ny, nx = T.shape
+    d = np.full(n, NOT_COMPARED, np.float32)
+    means = T.reshape(n, -1).mean(1).astype(np.float32)
+    n_off = (2 * shift) // step + 1
+    count = ny * nx if panoramic else ny * (nx - 2 * shift)
+    V = np.zeros((n_off if panoramic else 1, count), np.float32)
+    shifted_views(view, shift, step, panoramic, V)
+    Tc = np.ascontiguousarray(T.transpose(0, 2, 1)).reshape(n, -1)       # column-major rows
+    b, db, q = match_kernel(Tc, means, n, V, n_off, 0 if panoramic else ny * step, count, float(view.mean()),
+                            prefilter, thr, np.zeros(n + 4, np.int64), d)
+    return d, b, db, (q * step - shift if b >= 0 else 0)
 
 
 @pytest.mark.parametrize("panoramic", [False, True])
-def test_kernel_matches_reference(panoramic):
-    rng = np.random.default_rng(0)
-    T = rng.random((40, 10, 60), dtype=np.float32)
+@pytest.mark.parametrize("n,step", [(40, 1), (43, 1), (7, 2), (2, 3)])      # the 4-template blocks and the rest
+def test_kernel_matches_reference(panoramic, n, step):
+    rng = np.random.default_rng(n)
+    T = rng.random((n, 10, 60), dtype=np.float32)
     view = rng.random((10, 60), dtype=np.float32)
-    d, b, db, s = _run_kernel(T, view, 5, panoramic)
-    dr, br, dbr, sr = match_reference(T, view, 5, 1, panoramic)
+    T[n // 2] = np.roll(view, 2, axis=1) + rng.normal(0, 0.01, view.shape).astype(np.float32)   # a clear best
+    d, b, db, s = _run_kernel(T, view, 5, panoramic, step=step)
+    dr, br, dbr, sr = match_reference(T, view, 5, step, panoramic)
     np.testing.assert_allclose(d, dr, rtol=1e-5)
     assert (b, s) == (br, sr)
     assert db == pytest.approx(dbr, rel=1e-5)
+
+
+def test_kernel_prefilter_keeps_template_order():
+    """With the prefilter, the compared templates are packed in order; rejected ones
+    report NOT_COMPARED and the others their exact d(k)."""
+    rng = np.random.default_rng(5)
+    T = rng.random((23, 10, 60), dtype=np.float32) * 0.6
+    T[::3] += 0.35                                    # every third far in mean
+    view = T[10].copy()
+    d, b, db, s = _run_kernel(T, view, 5, prefilter=True, thr=0.1)
+    dr = match_reference(T, view, 5)[0]
+    far = np.arange(23) % 3 == 0
+    assert (d[far] == NOT_COMPARED).all()
+    np.testing.assert_allclose(d[~far], dr[~far], rtol=1e-5)
+    assert (b, s, db) == (10, 0, 0.0)
+
+
+def test_kernel_vectorises():
+    """The inner sum over a template's pixels compiles to packed (SIMD) float32
+    arithmetic (a fresh, uncached compile of the kernel: cached code cannot be inspected)."""
+    from numba import njit
+    fresh = njit(nogil=True, fastmath=True)(match_kernel.py_func)
+    T = np.zeros((4, 24), np.float32)
+    V = np.zeros((1, 16), np.float32)
+    fresh(T, np.zeros(4, np.float32), 4, V, 3, 4, 16, 0.0, False, 0.1, np.zeros(8, np.int64),
+          np.zeros(4, np.float32))
+    asm = fresh.inspect_asm(fresh.signatures[0])
+    assert re.search(r"\b(v?subps|vfmadd\w*ps|v?mulps)\b", asm), "no packed single-precision arithmetic"
 
 
 @pytest.mark.parametrize("panoramic", [False, True])
