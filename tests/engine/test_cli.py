@@ -37,7 +37,7 @@ def test_default_network_runs_on_the_synthetic_world(tmp_path, capsys):
     m = json.loads((out / "manifest.json").read_text())
     assert m["network"] == "world_views" and m["steps"] == 12
     recruited = np.load(out / "views.recruited.npy")
-    assert 1 <= recruited.sum() <= 12  # view cells recruited one-shot as the robot moves
+    assert recruited.sum() in range(1, 13)  # view cells recruited one-shot as the robot moves
 
 
 def test_run_save_and_resume(tmp_path):

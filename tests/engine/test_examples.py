@@ -14,6 +14,6 @@ def test_tour_runs_with_its_inner_scale():
         net.run(4)
         assert int(net.groups["ticks"].count) == 0  # wrapped after 5 ticks per step
         assert net.scheduler.blocks[1].iterations == 20  # 4 steps × 5 iterations (until ticks.done)
-        assert 1 <= net.groups["protos"].active <= 6
+        assert net.groups["protos"].active in range(1, 7)
     text = (ROOT / "README.md").read_text()
     assert (ROOT / "examples" / "tour.yaml").read_text().split("schema_version", 1)[1] in text
