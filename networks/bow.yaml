@@ -32,7 +32,9 @@ params:
   n_words: 100          # Fig. 3b: histograms of size 100
   n_landmarks: 12       # spatial clusters per panorama (9 objects in grid9)
   vocabulary: results/bow/vocabulary.npy
-  templates: results/bow/templates
+  # default vocabulary images: real KITTI frames from the shared data (SIFT words
+  # are generic); scripts/bow_tests.py passes grid9 renders instead
+  templates: kitti_excerpts/*/image_l/00000*.png
   what_vigilance: 0.9   # landmark recognition threshold (calibrated, not in the paper)
   where_size: 36        # dim: preferred directions every 10°
   where_sigma: 30.0     # px: one spacing

@@ -4,6 +4,7 @@ from pathlib import Path
 import pytest
 
 from neurosim import BuildError
+from neurosim.data import data_root
 from neurosim.network import build
 from neurosim.spec import load_spec
 
@@ -16,8 +17,8 @@ def test_network_checks(path):
     try:
         net = build(spec, seed=0)
     except BuildError as e:
-        if "dataset folder not found" in str(e):
-            pytest.skip(str(e))
+        if "dataset folder not found" in str(e) or data_root(required=False) is None:
+            pytest.skip(f"needs the shared data: {e}")
         raise
     net.close()
     assert net.groups and spec.name
