@@ -46,7 +46,7 @@ class ControlServer:
 
     def serve(self) -> None:
         """At the step barrier: answer the queued queries, publish watched outputs."""
-        while True:
+        while not self.pending.empty():  # (the common case costs one call, no exception)
             try:
                 query = self.pending.get_nowait()
             except queue.Empty:

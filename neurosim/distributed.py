@@ -279,17 +279,21 @@ class _NodeRunner:
         if not self.consumers or self.mode != "sync":
             return
         f = self.fabric
+        limit = step - self.window
+        # fast path without the lock: progress values only grow, a stale read only delays
+        if all(f.progress[c] >= limit for c in self.consumers):
+            return
         deadline = time.monotonic() + self.timeout
         with f.cond:
             while True:
-                behind = [c for c in self.consumers if f.progress[c] < step - self.window and c not in f.ended]
+                behind = [c for c in self.consumers if f.progress[c] < limit and c not in f.ended]
                 if not behind:
                     return
                 for c in behind:
                     f.check_peer(c, step)
                 if time.monotonic() > deadline:
                     raise TransportError(f"node '{behind[0]}' stopped answering: it has not finished step "
-                                         f"{step - self.window} after {self.timeout:g} s")
+                                         f"{limit} after {self.timeout:g} s")
                 f.cond.wait(0.05)
 
     def linger(self):
@@ -345,7 +349,7 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
                 recorder = Recorder(out_dir, items) if out_dir is not None and items else None
                 # progress every few steps: enough for the backpressure window, and each
                 # report is a message the peers' callbacks must handle on the hot path
-                report_every = max(1, opts.window // 4)
+                report_every = max(1, opts.window // 2)
                 t0 = time.perf_counter()
                 error = None
                 bar = None
