@@ -294,7 +294,7 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--connect", action="append", metavar="ENDPOINT", help="e.g. tcp/HOST:7447; repeatable")
     p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config (TLS, access control, ...)")
     p.add_argument("--wait-peers", type=float, default=30.0, help="seconds to wait for the other nodes")
-    p.add_argument("--window", type=int, default=8, help="max steps a producer runs ahead (sync)")
+    p.add_argument("--window", type=int, default=16, help="max steps a producer runs ahead (sync; default 16)")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_node)

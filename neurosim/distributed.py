@@ -154,7 +154,7 @@ class NodeOptions:
     mode: str = "sync"
     timeout: float = 5.0
     wait_peers: float = 30.0
-    window: int = 8
+    window: int = 16
     run_id: str = "main"
     listen: list[str] = field(default_factory=list)
     connect: list[str] = field(default_factory=list)
