@@ -31,26 +31,13 @@ from groups.vision.focus import DogFocusPoints
 from groups.vision.gist import AllProf, ProfCol, ProfGab, ProfLum
 from groups.vision.gradient import DericheGradient, SobelGradient
 from groups.vision.logpolar import LogPolarViews, RhoTheta
-from neurosim import InputInfo
 from neurosim.data import data_root
-from neurosim.params import resolve_params
-
-
-class _Source:
-    def __init__(self, x):
-        self.x = x
+from neurosim.testing import make_group
 
 
 def _group(cls, params, **inputs):
     """A group built and bound to ``inputs`` outside the runtime."""
-    g = cls(cls.type_name, resolve_params(cls.params, params, lambda k: f"bench.{k}"), None,
-            np.random.default_rng(0))
-    ports = g.setup({r: [InputInfo(r, np.shape(a), np.asarray(a).dtype, "one_to_one")]
-                     for r, a in inputs.items()})
-    g.out = {k: np.zeros(p.shape, p.dtype) for k, p in ports.items()}
-    g.inputs = {r: (_Source(a),) for r, a in inputs.items()}
-    g.init()
-    return g
+    return make_group(cls, params, {r: [np.asarray(a)] for r, a in inputs.items()})
 
 
 def _times_ms(fn, repeats: int) -> list[float]:

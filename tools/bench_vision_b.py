@@ -21,25 +21,13 @@ import numpy as np
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from neurosim import InputInfo  # noqa: E402
 from neurosim.data import data_root  # noqa: E402
-from neurosim.params import resolve_params  # noqa: E402
-
-
-class _Link:
-    def __init__(self, x):
-        self.x = x
+from neurosim.testing import make_group  # noqa: E402
 
 
 def _group(cls, params, inputs):
-    g = cls("bench", resolve_params(cls.params, params, lambda k: f"bench params.{k}"), None,
-            np.random.default_rng(0))
-    ports = g.setup({r: [InputInfo("src", a.shape, a.dtype, "passthrough") for a in arrs]
-                     for r, arrs in inputs.items()})
-    g.out = {k: np.zeros(p.shape, p.dtype) for k, p in ports.items()}
-    g.inputs = {r: tuple(_Link(a) for a in arrs) for r, arrs in inputs.items()}
-    g.init()
-    return g
+    """A group built and bound to ``inputs`` outside the runtime."""
+    return make_group(cls, params, inputs)
 
 
 def _ms(fn, repeats: int) -> float:
