@@ -271,4 +271,5 @@ def test_bow_tests_script_quick(tmp_path):
     assert t2["recognition_rate_exact"] >= 8 / 9
     own = np.array(t2["activity_matrix_exact"])
     assert (own.diagonal()[:, None] >= own).all(axis=1).mean() >= 8 / 9
-    assert 1 <= res["test3"]["n_places"] <= res["test3"]["frames"]
+    # vigilance recruits several places along the route, but not one per frame
+    assert 2 <= res["test3"]["n_places"] < res["test3"]["frames"], res["test3"]
