@@ -1,5 +1,5 @@
 """Benchmarks: ``python tools/bench.py AREA [--json] [--quick]`` prints one JSON
-object of figures measured in this run (AREA: engine, world, vision, zenoh, ratslam, mcn, lpmp).
+object of figures measured in this run (AREA: engine, world, vision, zenoh, ratslam, mcn, lpmp, place).
 
 Speed targets are measured here, never asserted in timed tests: the machines are
 shared and noisy, so compare ratios measured in the same run."""
@@ -22,6 +22,7 @@ AREAS = {
     "ratslam": ["bench_ratslam"],
     "mcn": ["bench_mcn"],
     "lpmp": ["bench_place"],
+    "place": ["bench_place", "bench_context"],
 }
 
 
