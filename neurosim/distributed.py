@@ -108,7 +108,7 @@ class _Receive:
             if self.node.mode == "sync":
                 self.node.wait_message(box, array, step, it, self.remote)
             else:
-                self.node.latest_message(box, array, step, self.group_obj.name, out_name)
+                self.node.latest_message(box, array, step, self.group_obj.name, out_name, self.remote)
         self.time_s += time.perf_counter() - t0
         self.calls += 1
 
@@ -168,6 +168,9 @@ class _NodeRunner:
         self.mode = opts.mode
         self.timeout = opts.timeout
         self.window = opts.window
+        # a bound on the messages kept for later steps: well above what the
+        # backpressure window lets through
+        self.stash_limit = 4 * self.window + 64
         self.node = opts.node
         self.where = node_of(net.spec)
         self.local = {g for g, n in self.where.items() if n == self.node}
@@ -221,50 +224,82 @@ class _NodeRunner:
         if early is not None:
             np.copyto(array, early)
             return
-        deadline = time.monotonic() + self.timeout
+        deadline = None
         while True:
-            try:
-                payload = box.q.get(timeout=0.05)
-            except Exception:  # queue.Empty
-                payload = None
-            if payload is not None:
+            payload = box.recv()  # blocks with the GIL released; b"" is the waker's tick
+            if payload:
                 msg = box.parse(payload)
                 if msg is None:
                     continue
                 s, i, data = msg
-                if (s, i) == (step, it):
+                if s == step and i == it:
                     np.copyto(array, data)
                     return
                 if (s, i) > (step, it):
                     # arrived before ours (routes can change while the peers connect):
                     # keep it for its step, boundedly
-                    if len(box.stash) >= 4 * self.window + 64:
+                    if len(box.stash) >= self.stash_limit:
                         raise TransportError(f"{box.key}: step {step}.{it} never came while "
                                              f"{len(box.stash)} later ones did (a message was lost)")
                     box.stash[(s, i)] = data.copy()
                 continue  # (s, i) < (step, it): a stale duplicate
+            now = time.monotonic()
+            if deadline is None:
+                deadline = now + self.timeout
             self.fabric.check_peer(peer, step)
             end = self.fabric.ended.get(peer)
-            if end is not None and not end.get("error") and step >= int(end["step"]) and box.q.empty():
-                raise EndOfData
-            if time.monotonic() > deadline:
+            if end is not None and not end.get("error") and step >= int(end["step"]):
+                payload = box.poll()
+                while payload == b"":
+                    payload = box.poll()
+                if payload is None:
+                    raise EndOfData
+                # a last message was still queued: handle it like any other
+                msg = box.parse(payload)
+                if msg is not None and msg[:2] == (step, it):
+                    np.copyto(array, msg[2])
+                    return
+                if msg is not None and msg[:2] > (step, it):
+                    box.stash[msg[:2]] = msg[2].copy()
+                continue
+            if now > deadline:
                 raise TransportError(f"node '{peer}' stopped answering: no {box.key.split('/', 3)[-1]} "
                                      f"for step {step} after {self.timeout:g} s")
 
-    def latest_message(self, box, array, step, group, output):
+    def latest_message(self, box, array, step, group, output, peer):
         """Async mode: take the newest message, and record which step of the remote
-        output was used at this step (−1 before the first; the input's age in steps
-        is ``step − source_step``, negative when the producer runs ahead)."""
+        output was used at this step (the input's age in steps is
+        ``step − source_step``, negative when the producer runs ahead).
+
+        The first step waits (up to the timeout) for a first value of every remote
+        input, so that a node never starts on zeros just because Zenoh had not yet
+        matched the producer's publisher with its subscriber."""
+        key = f"{group}.{output}"
         latest = None
         while True:
-            try:
-                payload = box.q.get_nowait()
-            except Exception:
+            payload = box.poll()
+            if payload is None:
                 break
+            if not payload:
+                continue  # the waker's tick
             msg = box.parse(payload)
             if msg is not None:
                 latest = msg
-        key = f"{group}.{output}"
+        if latest is None and key not in self.source_step:
+            deadline = time.monotonic() + self.timeout
+            while latest is None:
+                payload = box.recv()
+                if payload:
+                    latest = box.parse(payload)
+                    continue
+                self.fabric.check_peer(peer, step)
+                end = self.fabric.ended.get(peer)
+                if end is not None and not end.get("error"):
+                    raise EndOfData
+                if time.monotonic() > deadline:
+                    raise TransportError(f"node '{peer}' sent no {box.key.split('/', 3)[-1]} in "
+                                         f"{self.timeout:g} s (an asynchronous node starts on the first "
+                                         f"value of every remote input)")
         if latest is not None:
             np.copyto(array, latest[2])
             self.source_step[key] = latest[0]

@@ -6,14 +6,15 @@ header (magic, version, dtype code, ndim, step, iteration, shape) followed by
 the array bytes, checked against the output it must be (dtype, shape, length)
 before it is used. A malformed or oversized payload is dropped and counted.
 
-Zenoh callbacks never do blocking work: they put the raw bytes into a
-``queue.SimpleQueue`` that the scheduler drains at the step barrier.
+Data messages never reach a Python callback: each remote output has a bounded
+Zenoh ring channel that the scheduler drains at the step barrier (blocking with
+the GIL released). The few Python callbacks (liveliness, progress) only update a
+table under a condition variable.
 """
 from __future__ import annotations
 
 import json
 import logging
-import queue
 import struct
 import threading
 import time
@@ -27,10 +28,18 @@ log = logging.getLogger(__name__)
 
 MAGIC = b"NSM1"
 _HEAD = struct.Struct("<4sBBBxqi")       # magic, version, dtype code, ndim, pad, step, iteration
+_STEP = struct.Struct("<qi")              # step, iteration (at offset 8)
 _DTYPES = [np.dtype(t) for t in ("float32", "float64", "int8", "int16", "int32", "int64",
                                  "uint8", "uint16", "uint32", "uint64", "bool")]
 _CODE = {d: i for i, d in enumerate(_DTYPES)}
 MAX_NDIM = 8
+WAKE_S = 0.05                            # a blocked wait checks its deadline and peers this often
+# Messages a remote output's ring holds before it drops the oldest. A synchronous
+# run keeps at most its backpressure window (16) in flight; the rest is room for a
+# flood of malformed messages while the scheduler is busy (a first step compiling
+# takes a second or two). Rings do not preallocate: a held message costs ~400 bytes
+# plus its payload.
+RING_CAPACITY = 32768
 
 
 def header_size(ndim: int) -> int:
@@ -53,7 +62,7 @@ class Encoder:
         self.view = np.frombuffer(self.buf, dtype=dt, count=array.size, offset=self.hsize).reshape(array.shape)
 
     def encode(self, step: int, iteration: int = 0) -> bytearray:
-        struct.pack_into("<qi", self.buf, 8, step, iteration)
+        _STEP.pack_into(self.buf, 8, step, iteration)
         np.copyto(self.view, self.array)
         return self.buf
 
@@ -102,21 +111,48 @@ def zenoh_config(listen=(), connect=(), config_file: str | None = None):
 
 
 class Inbox:
-    """Messages of one remote output, queued by the Zenoh callback and drained
-    by the scheduler."""
+    """Messages of one remote output, held in a bounded Zenoh ring channel (no
+    Python callback on Zenoh's threads) and drained by the scheduler.
 
-    def __init__(self, key: str, dtype, shape):
+    The scheduler blocks in ``recv`` with the GIL released; the fabric's waker
+    thread puts an empty session-local message on the key of a box that is waited
+    on, every ``WAKE_S`` and on any peer event, so that a blocked wait always comes
+    back to check its deadline and its peers. The ring keeps the newest
+    ``capacity`` messages: a flood can cost a message (which the synchronous wait
+    then reports as lost), never memory or a blocked Zenoh thread."""
+
+    def __init__(self, key: str, dtype, shape, capacity: int = RING_CAPACITY):
         self.key = key
         self.dtype = np.dtype(dtype)
         self.shape = tuple(shape)
-        self.max_bytes = header_size(len(shape)) + int(np.prod(shape, dtype=np.int64)) * self.dtype.itemsize
-        self.q: queue.SimpleQueue = queue.SimpleQueue()
+        self.capacity = capacity
+        self.hsize = header_size(len(shape))
+        self.count = int(np.prod(shape, dtype=np.int64))
+        self.max_bytes = self.hsize + self.count * self.dtype.itemsize
+        # the fixed parts of a valid header, compared as bytes on the hot path
+        if self.dtype in _CODE:
+            self._fixed = _HEAD.pack(MAGIC, 1, _CODE[self.dtype], len(shape), 0, 0)[:8]
+        else:
+            self._fixed = b""
+        self._shape_bytes = struct.pack(f"<{len(shape)}q", *shape)
+        self.sub = None           # set by Fabric.inbox
+        self.waiting = False      # the scheduler is blocked on this box (the waker looks)
         self.dropped = 0
         self.received = 0
         self.stash: dict[tuple[int, int], np.ndarray] = {}  # messages that came early
 
-    def callback(self, sample) -> None:
-        self.q.put(sample.payload.to_bytes())
+    def recv(self) -> bytes:
+        """Block until the next payload; ``b""`` is a wake-up, not a message."""
+        self.waiting = True
+        try:
+            return self.sub.recv().payload.to_bytes()
+        finally:
+            self.waiting = False
+
+    def poll(self) -> bytes | None:
+        """The next payload without blocking (``b""`` a wake-up), None when empty."""
+        sample = self.sub.try_recv()
+        return None if sample is None else sample.payload.to_bytes()
 
     def _drop(self, why: str) -> None:
         self.dropped += 1
@@ -124,11 +160,20 @@ class Inbox:
             log.warning("%s: dropping malformed messages (first: %s)", self.key, why)
 
     def parse(self, payload: bytes):
-        if len(payload) > self.max_bytes:
-            self._drop(f"oversized, {len(payload)} bytes")
+        """(step, iteration, zero-copy array view), or None for a dropped message."""
+        n = len(payload)
+        hs = self.hsize
+        if (n == self.max_bytes and payload[:8] == self._fixed
+                and payload[_HEAD.size:hs] == self._shape_bytes):
+            # the common case: only the step and iteration to read
+            step, it = _STEP.unpack_from(payload, 8)
+            self.received += 1
+            return step, it, np.frombuffer(payload, self.dtype, self.count, hs).reshape(self.shape)
+        if n > self.max_bytes:
+            self._drop(f"oversized, {n} bytes")
             return None
         try:
-            msg = decode(payload, self.dtype, self.shape)
+            msg = decode(payload, self.dtype, self.shape)  # says what is wrong
         except ValueError as e:
             self._drop(str(e))
             return None
@@ -152,6 +197,10 @@ class Fabric:
         self.cond = threading.Condition()
         self._decls = []
         self.publishers: dict[str, object] = {}
+        self.boxes: list[Inbox] = []
+        self._poke = threading.Event()    # a peer went or ended: wake the waits now
+        self._closing = False
+        self._waker: threading.Thread | None = None
 
     # ------------------------------------------------------------- keys
     def data_key(self, group: str, output: str) -> str:
@@ -177,6 +226,25 @@ class Fabric:
         self.progress_pub = self.session.declare_publisher(
             self.node_key(self.node, "progress"), congestion_control=zenoh.CongestionControl.BLOCK, express=True)
         self._decls.append(self.progress_pub)
+        self._waker = threading.Thread(target=self._wake_waits, name=f"neurosim-waker-{self.node}", daemon=True)
+        self._waker.start()
+
+    def _wake_waits(self) -> None:
+        """Every ``WAKE_S``, and at once on a peer event, send an empty session-local
+        message to each box the scheduler is blocked on (see Inbox)."""
+        import zenoh
+        local = zenoh.Locality.SESSION_LOCAL
+        while True:
+            self._poke.wait(WAKE_S)
+            self._poke.clear()
+            if self._closing:
+                return
+            for box in self.boxes:
+                if box.waiting:
+                    try:
+                        self.session.put(box.key, b"", allowed_destination=local)
+                    except Exception:  # the session is closing
+                        return
 
     def _peer_of(self, key) -> str:
         parts = str(key).split("/")
@@ -192,6 +260,7 @@ class Fabric:
                 self.alive.discard(peer)
                 if peer in self.peers and peer not in self.ended:
                     self.gone[peer] = "its liveliness token disappeared (the process died or lost the network)"
+                    self._poke.set()
             self.cond.notify_all()
 
     def _on_progress(self, sample) -> None:
@@ -207,6 +276,7 @@ class Fabric:
                 self.progress[peer] = max(self.progress[peer], step)
             if msg.get("end"):
                 self.ended[peer] = msg
+                self._poke.set()
             self.cond.notify_all()
 
     def wait_for_peers(self, timeout: float) -> None:
@@ -232,9 +302,12 @@ class Fabric:
             self._decls.append(self.publishers[key])
         return self.publishers[key]
 
-    def inbox(self, group: str, output: str, dtype, shape) -> Inbox:
-        box = Inbox(self.data_key(group, output), dtype, shape)
-        self._decls.append(self.session.declare_subscriber(box.key, box.callback))
+    def inbox(self, group: str, output: str, dtype, shape, capacity: int = RING_CAPACITY) -> Inbox:
+        import zenoh
+        box = Inbox(self.data_key(group, output), dtype, shape, capacity)
+        box.sub = self.session.declare_subscriber(box.key, zenoh.handlers.RingChannel(capacity))
+        self._decls.append(box.sub)
+        self.boxes.append(box)
         return box
 
     def report(self, step: int, **extra) -> None:
@@ -249,6 +322,10 @@ class Fabric:
             raise TransportError(f"node '{node}' stopped at step {end['step']}: {end['error']}")
 
     def close(self) -> None:
+        self._closing = True
+        self._poke.set()
+        if self._waker is not None:
+            self._waker.join(timeout=5)
         for d in reversed(self._decls):
             try:
                 d.undeclare()
