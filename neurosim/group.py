@@ -108,6 +108,10 @@ class Group:
     default_size: ClassVar[int | tuple[int, ...] | None] = None
     #: Names of attributes that make up the group's state (saved in checkpoints).
     state: ClassVar[tuple[str, ...]] = ()
+    #: Version of the state's meaning: raise it when the same arrays come to mean
+    #: something else, so that checkpoints of the old meaning are refused by name
+    #: instead of being loaded silently.
+    state_version: ClassVar[int] = 1
     #: Whether the group recruits neurons over a preallocated capacity.
     recruits: ClassVar[bool] = False
     #: Whether it is worth running this group on a worker thread (its kernels

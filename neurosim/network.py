@@ -249,7 +249,7 @@ class Network:
             for k, v in g.out.items():
                 arrays[f"out/{name}/{k}"] = v.copy()
             meta["rng"][name] = g.rng.bit_generator.state
-            meta["groups"][name] = {"type": g.type_name, "state": sorted(st)}
+            meta["groups"][name] = {"type": g.type_name, "state": sorted(st), "version": g.state_version}
         for link in self.links:
             if only is not None and link.target.name not in only:
                 continue
@@ -277,6 +277,12 @@ class Network:
                 problems.append(f"groups in the checkpoint but not in the network: {', '.join(extra)}")
             for n in changed:
                 problems.append(f"group '{n}' is {mine[n]} in the network, {theirs[n]} in the checkpoint")
+        for n, d in meta.get("groups", {}).items():
+            g = self.groups.get(n)
+            if g is not None and n in mine and mine[n] == d["type"] and d.get("version", 1) != g.state_version:
+                problems.append(f"group '{n}' ({g.type_name}) has state version {d.get('version', 1)} in the "
+                                f"checkpoint, {g.state_version} in this build (its state changed meaning: "
+                                f"the checkpoint cannot be resumed; start a new run)")
         links = [l for l in self.links if only is None or l.target.name in only]
         labels = [l.label for l in links]
         if labels != meta.get("links"):

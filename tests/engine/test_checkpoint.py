@@ -104,6 +104,28 @@ def test_incompatible_checkpoint_refused_whole(tmp_path):
         checkpoint.load(c, tmp_path / "ck")
 
 
+def test_state_version_change_refused_by_name(tmp_path, monkeypatch):
+    """Same arrays, new meaning: a group type that raised its state_version refuses
+    checkpoints of the old version, naming the group, and loads nothing."""
+    spec = load_spec(write(tmp_path, NET))
+    with build(spec, seed=1) as a:
+        a.run(10)
+        checkpoint.save(a, tmp_path / "ck")
+    manifest = json.loads((tmp_path / "ck" / "manifest.json").read_text())
+    assert manifest["groups"]["protos"]["version"] == 1
+    with build(spec, seed=1) as b:
+        before, _ = _state(b)
+        monkeypatch.setattr(type(b.groups["protos"]), "state_version", 2)
+        with pytest.raises(BuildError, match=r"group 'protos' \(basic.prototypes\) has state version 1 in the "
+                                             r"checkpoint, 2 in this build"):
+            checkpoint.load(b, tmp_path / "ck")
+        after, _ = _state(b)
+        assert all(np.array_equal(before[k], after[k]) for k in before)
+        monkeypatch.undo()
+        checkpoint.load(b, tmp_path / "ck")   # the same version loads
+        assert b.step_count == 10
+
+
 def test_crash_during_save_keeps_old_checkpoint(tmp_path, monkeypatch):
     spec = load_spec(write(tmp_path, NET))
     with build(spec, seed=1) as a:
