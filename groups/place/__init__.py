@@ -1,2 +1,2 @@
 """Place cells: Pr, Ph, PrPh, EC-DG and their context / bag-of-words variants."""
-from . import bow, ec, ph, pr, prph, signals  # noqa: F401  (imports register the types)
+from . import bow, context, ec, ph, pr, prph, signals  # noqa: F401  (imports register the types)

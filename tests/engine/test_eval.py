@@ -71,3 +71,30 @@ def test_map_hand_case():
 def test_wnr_hand_case():
     A = np.array([[1.0, 0.8, 0.6, 0.2, 0.2], [0.5, 0.5, 0.5, 0.5, 0.5]])
     assert ev.winners_to_noise_ratio(A) == pytest.approx((0.8 / 0.2 + 1.0) / 2)
+
+
+# --- context paper (002_6d8cf0c345f63bc2.txt sect. VII-B): more hand cases
+
+def test_three_winners_distance_two_queries_ratio_of_means():
+    places = np.array([[0.0, 0], [1, 0], [2, 0], [3, 0]])
+    q = np.array([[0.0, 0], [3.0, 0]])
+    A = np.array([[1.0, 0.9, 0.8, 0.0],      # winners 0, 1, 2 → 0, 1, 2 (the nearest: ideal)
+                  [0.9, 0.8, 0.0, 1.0]])     # winners 3, 0, 1 → 0, 3, 2 (ideal 0, 1, 2)
+    # mean got = (3 + 5) / 6, mean ideal = (3 + 3) / 6 → 8 / 6
+    assert ev.three_winners_distance(A, q, places) == pytest.approx(8 / 6)
+    # literal normaliser: the mean nearest-neighbour spacing of the learned places (1 m)
+    assert ev.three_winners_distance(A, q, places, normalise="spacing") == pytest.approx(8 / 6)
+    assert ev.three_winners_distance(A[:1], q[:1], places) == pytest.approx(1.0)   # 1 is the best
+
+
+def test_map_two_queries_and_wnr_edge_cases():
+    places = np.array([[0.0, 0], [1, 0], [5, 0], [6, 0]])
+    q = np.array([[0.0, 0], [6.0, 0]])
+    A = np.array([[0.1, 0.9, 0.5, 0.8],      # relevant 0, 1: ranks 4 and 1 → (1 + 2/4) / 2 = 0.75
+                  [0.1, 0.2, 0.7, 0.9]])     # relevant 3, 2: ranks 1, 2 → 1
+    assert ev.mean_average_precision(A, q, places, n_relevant=2) == pytest.approx((0.75 + 1.0) / 2)
+    # WNR: winners 3 levels vs the mean of the others; a query with silent noise is left out
+    W = np.array([[0.9, 0.6, 0.3, 0.2, 0.1], [1.0, 1.0, 1.0, 0.0, 0.0]])
+    assert ev.winners_to_noise_ratio(W) == pytest.approx(0.6 / 0.15)
+    with pytest.raises(Exception):
+        ev.winners_to_noise_ratio(W[:, :3])

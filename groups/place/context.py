@@ -1,0 +1,896 @@
+"""Context-based place cells: global (gist) and local (landmark) pathways, what–where
+maps MG / ML, contexts and contextualised places, with one-shot recruitment under
+a shared vigilance (``../shared/papers/002_6d8cf0c345f63bc2.txt``, sect. IV,
+eqs. (1)–(7), Tab. II).
+
+The five groups, in the order a panorama flows through them:
+
+- ``place.cxt_views``   — the panorama cut into the camera's N images (15 while
+  stopped to learn, 7 while moving), and each image's global descriptor
+  (proflum / profcol / profgab / allprof, sect. V-B.2, eq. 9);
+- ``place.cxt_focus``   — the N_PoI points of interest of each image (DoG of the
+  Deriche gradient, sect. V-B.1), for ``vision.rhotheta``;
+- ``place.cxt_gist``    — gist signatures g (eqs. 1–2) and the map MG (eq. 5);
+- ``place.cxt_landmarks`` — (contextualised) landmarks l (eqs. 3–4) and ML (eq. 5);
+- ``place.cxt_categories`` — contexts c (eq. 6) or (contextualised) places p (eq. 7).
+
+One outer step is one panorama; the W-W maps are reset at its start (R(t) of eq. 5).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from neurosim import BuildError, Group, Input, Param, Port, register_group
+
+from . import context_kernels as CK
+from .kernels import batch_distance_kernel, prototype_distance_kernel
+
+_DESCRIPTORS = ("none", "proflum", "profcol", "profgab", "allprof")
+_CHANNELS = {"none": 0, "proflum": 1, "profcol": 2, "profgab": 4, "allprof": 7}
+
+_N_A = Param(5, int, low=1, doc="N_A, orientations of the W-W maps (Tab. II)")
+_SIGMA_AZIM = Param(30.0, float, low=0, open_low=True, unit="deg",
+                    doc="σ_azim, std of the azimuth diffusion (Tab. II)")
+_N_CXT = Param(7, int, low=1, doc="N_cxt, number of best recognised gist signatures / contexts read (Tab. II)")
+
+
+def _wrap_angle(d):
+    d = np.abs(d) % (2.0 * np.pi)
+    return np.minimum(d, 2.0 * np.pi - d)
+
+
+# ============================================================================ front end
+@register_group("place.cxt_views")
+class CameraViews(Group):
+    """The N images of a panorama and their global descriptors d^g.
+
+        image v (v = 0 … n_views − 1) centred on the azimuth θ_v = θ_0 + 2π v / n_views,
+        view_W columns wide;
+        d^g_v = [p_lum, p_a, p_b, p_θ1 … p_θ4] restricted to its columns (allprof),
+        each profile p(col) = (1/(H/κ)) Σ_u C_κ(u, col) min-max normalised over the image
+
+    ``../shared/papers/002_6d8cf0c345f63bc2.txt`` sect. V-A (15 images over 360° while
+    the robot is stopped to learn a place, 7 while it moves), sect. V-B.2 (proflum,
+    profcol, profgab, allprof; N_GD = 7·view_W/κ) and Tab. II (view_W = 440,
+    κ = 4, Gabor γ = 0.7, ψ = 0, σ_g = 16 px, λ = 32 px). The images are cut from
+    the 360° panorama (``frame: world`` azimuths, a compass), so a view's column
+    profiles are windows of the panorama's: the channels are computed once on the
+    κ-subsampled panorama (block means), then each window is normalised. Two
+    shortcuts for speed, both on the κ-subsampled image: Lab is taken of the block
+    means of RGB (not the block mean of Lab), and the Gabor bank (eq. 9) filters
+    the subsampled grey image with σ_g/κ and λ/κ (the same filter in pixels of the
+    full image, up to the anti-aliasing of the block mean). ``descriptor: none``
+    only cuts the images (the local pathway needs their centres).
+
+    Outputs: ``gist`` (max_views, N_GD); ``azimuth`` (max_views,) θ_v [rad];
+    ``centre`` (max_views,) centre column [px]; ``valid`` (max_views,); ``grey``
+    the panorama's luminance (H, W) for the local pathway (Deriche gradient).
+
+    Params: ``n_views`` (runtime); ``max_views``; ``view_width`` [px]; ``heading``
+    θ_0 [deg]; ``descriptor``; ``kappa`` κ; Gabor ``sigma``, ``gamma``,
+    ``wavelength``, ``psi``, ``n_orientations``.
+    """
+
+    params = {
+        "n_views": Param(15, int, low=1, runtime=True,
+                         doc="images of this panorama (15 learning / 7 exploring, sect. V-A)"),
+        "max_views": Param(15, int, low=1, doc="capacity: largest n_views"),
+        "view_width": Param(440, int, low=4, unit="px", doc="view_W, width of each image (Tab. II)"),
+        "heading": Param(0.0, float, unit="deg", runtime=True, doc="θ_0, azimuth of image 0"),
+        "descriptor": Param("allprof", str, choices=_DESCRIPTORS, doc="global descriptor d^g"),
+        "kappa": Param(4, int, low=1, doc="subsampling factor κ (Tab. II)"),
+        "sigma": Param(16.0, float, low=0, open_low=True, unit="px", doc="σ_g of the Gabor (Tab. II)"),
+        "gamma": Param(0.7, float, low=0, open_low=True, doc="γ of the Gabor (Tab. II)"),
+        "wavelength": Param(32.0, float, low=0, open_low=True, unit="px", doc="λ of the Gabor (Tab. II)"),
+        "psi": Param(0.0, float, unit="rad", doc="ψ of the Gabor (Tab. II)"),
+        "n_orientations": Param(4, int, low=1, doc="Gabor orientations kπ/n (the paper: 4)"),
+    }
+    roles = {
+        "image": Input(required=True, ndim=(2, 3), dtype="float",
+                       doc="360° panorama, RGB (H, W, 3) or grey (H, W), in [0, 1]"),
+        "azimuths": Input(ndim=1, dtype="float", doc="world azimuth of each column (W,) [rad]"),
+    }
+    outputs_doc = {"gist": "d^g per image", "azimuth": "θ_v [rad]", "centre": "centre column [px]",
+                   "valid": "1 for the images of this panorama", "count": "number of images"}
+    main_output = "gist"
+
+    def setup(self, inputs):
+        p = self.p
+        shape = inputs["image"][0].shape
+        if shape is None or len(shape) not in (2, 3) or (len(shape) == 3 and shape[2] != 3):
+            raise BuildError(f"group '{self.name}': input 'image' has shape {shape}, "
+                             f"expected (H, W) grey or (H, W, 3) RGB")
+        h, w = shape[:2]
+        self._colour = len(shape) == 3
+        if p.descriptor in ("profcol", "allprof") and not self._colour:
+            raise BuildError(f"group '{self.name}': descriptor '{p.descriptor}' needs an RGB image "
+                             f"(set the camera's colour: true); got {shape}")
+        if p.view_width > w:
+            raise BuildError(f"group '{self.name}': view_width={p.view_width} px is wider than the "
+                             f"{w}-column panorama")
+        if p.n_views > p.max_views:
+            raise BuildError(f"group '{self.name}': n_views={p.n_views} exceeds max_views={p.max_views}")
+        k = p.kappa
+        self._hw = (h, w)
+        self._hk, self._wk = h // k, w // k
+        self._nw = max(1, p.view_width // k)
+        self._nch = _CHANNELS[p.descriptor]
+        if p.descriptor == "profgab":
+            self._nch = p.n_orientations
+        elif p.descriptor == "allprof":
+            self._nch = 3 + p.n_orientations
+        self._block = np.zeros((self._hk, self._wk, 3 if self._colour else 1), np.float32)
+        self._prof = np.zeros((max(self._nch, 1), self._wk), np.float32)
+        self._starts = np.zeros(p.max_views, np.int64)
+        self._bank = None
+        if p.descriptor in ("profgab", "allprof"):
+            from groups.vision.gist import GaborBank
+            thetas = [i * math.pi / p.n_orientations for i in range(p.n_orientations)]
+            self._bank = GaborBank(self._hk, self._wk, thetas, p.sigma / k, p.gamma, p.wavelength / k,
+                                   p.psi, "real", True)
+            self._resp = np.zeros((p.n_orientations, self._hk, self._wk), np.float32)
+        self._a = np.zeros((self._hk, self._wk), np.float32)
+        self._b = np.zeros((self._hk, self._wk), np.float32)
+        self._default_az = np.mod(-np.arange(w) * 2.0 * np.pi / w, 2.0 * np.pi)
+        n_gd = max(self._nch * self._nw, 1)
+        mv = p.max_views
+        self.shape = (mv, n_gd)
+        return {"gist": Port((mv, n_gd), np.float32, "global descriptor of each image"),
+                "azimuth": Port((mv,), np.float32), "centre": Port((mv,), np.float32),
+                "valid": Port((mv,), np.float32), "count": Port((1,), np.float32),
+                "grey": Port((h, w), np.float32, "the panorama's luminance (BT.601), for the local pathway")}
+
+    def _channels(self, img):
+        """Column profiles of the κ-subsampled panorama, one row per channel."""
+        from groups.vision.gist import _CBRT_LUT, _SRGB_LUT, lab_ab_kernel
+        p = self.p
+        x = img if self._colour else img[:, :, None]
+        CK.block_mean_kernel(x, p.kappa, self._block)
+        blk = self._block
+        grey = (blk[..., 0] * np.float32(0.299) + blk[..., 1] * np.float32(0.587)
+                + blk[..., 2] * np.float32(0.114)) if self._colour else blk[..., 0]
+        rows = []
+        d = p.descriptor
+        if d in ("proflum", "allprof"):
+            rows.append(grey.mean(axis=0))
+        if d in ("profcol", "allprof"):
+            lab_ab_kernel(np.ascontiguousarray(blk), _SRGB_LUT, _CBRT_LUT, self._a, self._b)
+            rows.append(self._a.mean(axis=0))
+            rows.append(self._b.mean(axis=0))
+        if d in ("profgab", "allprof"):
+            self._bank.responses(np.ascontiguousarray(grey, np.float32), self._resp)
+            rows.extend(self._resp.mean(axis=1))
+        for i, r in enumerate(rows):
+            self._prof[i] = r
+
+    def step(self):
+        p = self.p
+        o = self.out
+        h, w = self._hw
+        n = min(p.n_views, p.max_views)
+        az = (np.asarray(self.x("azimuths"), np.float64).ravel() if self.has_input("azimuths")
+              else self._default_az)
+        want = math.radians(p.heading) + 2.0 * np.pi * np.arange(n) / n
+        cols = np.argmin(_wrap_angle(az[None, :] - want[:, None]), axis=1)
+        o["valid"][:] = 0.0
+        o["valid"][:n] = 1.0
+        o["centre"][:] = -1.0
+        o["centre"][:n] = cols
+        o["azimuth"][:] = 0.0
+        o["azimuth"][:n] = az[cols]
+        o["count"][0] = n
+        img = self.x("image")
+        if img.dtype != np.float32 or not img.flags.c_contiguous:
+            img = np.ascontiguousarray(img, dtype=np.float32)
+        if self._colour:
+            from groups.vision.gist import luminance_kernel
+            luminance_kernel(img, o["grey"])
+        else:
+            o["grey"][...] = img
+        if self._nch == 0:
+            o["gist"][...] = 0.0
+            return
+        self._channels(img)
+        k = p.kappa
+        self._starts[:] = 0
+        self._starts[:n] = np.mod(np.round(cols / k).astype(np.int64) - self._nw // 2, self._wk)
+        CK.view_windows_kernel(self._prof[:self._nch], self._starts, self._nw, o["valid"], True, o["gist"])
+
+    @classmethod
+    def example_inputs(cls, params, rng):
+        return {"image": [rng.random((48, 240, 3), dtype=np.float32)]}
+
+    @classmethod
+    def example_params(cls, tmp_path):
+        return {"view_width": 64, "n_views": 5, "max_views": 5, "sigma": 4.0, "wavelength": 8.0}
+
+    @classmethod
+    def example_size(cls):
+        return None
+
+
+@register_group("place.cxt_focus")
+class ViewFocusPoints(Group):
+    """The N_PoI points of interest of each image of the panorama.
+
+        D = (G_σ1 − G_σ2) ∗ |∇I|     (|∇I| the Deriche gradient, eq. 8)
+        per image v: the N_PoI most salient local maxima of D whose column is in the
+        image, no two closer than r_big / 2
+
+    ``../shared/papers/002_6d8cf0c345f63bc2.txt`` sect. V-B.1 and Tab. II
+    (σ_DoG1 = 8 px, σ_DoG2 = 2 px, N_PoI = 5, r_big = 64 px → 32 px apart). The DoG
+    and its local maxima are computed once on the panorama (``vision.dog_focus_points``'
+    kernels, wrap-around columns), then each image keeps its own best points: a
+    point seen by two overlapping images is a point of interest of both, as for a
+    camera panning over 360°. Output rows are image-major: row v·N_PoI + s.
+
+    Outputs: ``points`` (V·N_PoI, 2) (x, y) [px] (−1: none); ``valid``; ``view``
+    (image index of each row); ``azimuth`` (world azimuth of each point [rad]).
+
+    Params: ``sigma1``, ``sigma2``, ``size`` [px]; ``n_poi``; ``inhibition_radius``
+    [px]; ``border`` [px]; ``view_width`` [px] (as ``place.cxt_views``); ``margin``
+    [px] (points this close to an image's side are not its own).
+    """
+
+    params = {
+        "sigma1": Param(8.0, float, low=0, open_low=True, unit="px", doc="σ_DoG1 (Tab. II)"),
+        "sigma2": Param(2.0, float, low=0, open_low=True, unit="px", doc="σ_DoG2 (Tab. II)"),
+        "size": Param(33, int, low=1, unit="px", doc="DoG window"),
+        "n_poi": Param(5, int, low=1, doc="N_PoI, points of interest per image (Tab. II)"),
+        "inhibition_radius": Param(32.0, float, low=0, unit="px", doc="r_big / 2 (Tab. II)"),
+        "border": Param(20, int, low=0, unit="px", doc="rows this close to the top/bottom are dropped"),
+        "view_width": Param(440, int, low=4, unit="px", doc="view_W (Tab. II)"),
+        "margin": Param(0, int, low=0, unit="px", doc="points closer than this to an image side are not its own"),
+    }
+    roles = {
+        "image": Input(required=True, ndim=2, dtype="float", doc="gradient magnitude |∇I| (H, W)"),
+        "centres": Input(required=True, ndim=1, dtype="float", doc="centre column of each image (V,)"),
+        "valid": Input(ndim=1, dtype="number", doc="1 for the images of this panorama (V,)"),
+        "azimuths": Input(ndim=1, dtype="float", doc="world azimuth of each column (W,) [rad]"),
+    }
+    main_output = "points"
+
+    def setup(self, inputs):
+        from groups.vision.focus import gaussian_window
+        h, w = inputs["image"][0].shape
+        p = self.p
+        if 2 * p.border >= h:
+            raise BuildError(f"group '{self.name}': border={p.border} px leaves no row of the {h}-row image")
+        v = int(np.prod(inputs["centres"][0].shape))
+        s_lo, s_hi = sorted((p.sigma1, p.sigma2))
+        self._g1 = gaussian_window(s_lo, p.size)
+        self._g2 = gaussian_window(s_hi, p.size)
+        r = self._g1.size // 2
+        self._hw = (h, w)
+        self._dog = np.zeros((h, w), np.float32)
+        self._t1 = np.zeros((2 * r + 1, w), np.float32)
+        self._t2 = np.zeros((2 * r + 1, w), np.float32)
+        self._prow = np.zeros(w + 2 * r, np.float32)
+        cap = (h + 1) * (w + 1) // 4 + 4
+        self._cy = np.zeros(cap, np.int64)
+        self._cx = np.zeros(cap, np.int64)
+        self._cv = np.zeros(cap, np.float32)
+        self._halo = np.zeros((3, w + 2), np.float32)
+        self._m3 = np.zeros((3, w), np.float32)
+        self._mask = np.zeros(8 * ((w + 7) // 8), np.uint8)
+        self._v = v
+        n = v * p.n_poi
+        self.shape = (n,)
+        self._pview = np.zeros(n, np.int64)
+        self._default_az = np.mod(-np.arange(w) * 2.0 * np.pi / w, 2.0 * np.pi)
+        self._ones = np.ones(v, np.float32)
+        return {"points": Port((n, 2), np.float32), "valid": Port((n,), np.float32),
+                "view": Port((n,), np.int64), "azimuth": Port((n,), np.float32),
+                "count": Port((1,), np.float32)}
+
+    def step(self):
+        from groups.vision.focus import dog_kernel, local_maxima_kernel
+        p = self.p
+        img = self.x("image")
+        if img.dtype != np.float32 or not img.flags.c_contiguous:
+            img = np.ascontiguousarray(img, dtype=np.float32)
+        h, w = self._hw
+        dog_kernel(img, self._g1, self._g2, True, self._dog, self._t1, self._t2, self._prow,
+                   max(p.border - 1, 0), min(h - p.border + 1, h))
+        nc = local_maxima_kernel(self._dog, np.float32(0.0), p.border, True, self._halo, self._m3,
+                                 self._mask, self._cy, self._cx, self._cv)
+        order = np.argsort(-self._cv[:nc], kind="stable")
+        cy = self._cy[:nc][order].astype(np.float64)
+        cx = self._cx[:nc][order].astype(np.float64)
+        cv = self._cv[:nc][order]
+        centres = np.asarray(self.x("centres"), np.float64).ravel()
+        valid = (np.asarray(self.x("valid"), np.float32).ravel() if self.has_input("valid") else self._ones)
+        o = self.out
+        half = 0.5 * p.view_width - p.margin
+        CK.view_focus_kernel(cy, cx, cv, nc, centres, valid, half, p.n_poi, float(p.inhibition_radius),
+                             float(w), o["points"], o["valid"], self._pview)
+        o["view"][:] = self._pview
+        az = (np.asarray(self.x("azimuths"), np.float64).ravel() if self.has_input("azimuths")
+              else self._default_az)
+        xs = np.clip(o["points"][:, 0].astype(np.int64), 0, w - 1)
+        o["azimuth"][:] = np.where(o["valid"] > 0, az[xs], 0.0)
+        o["count"][0] = float(o["valid"].sum())
+
+    @classmethod
+    def example_inputs(cls, params, rng):
+        return {"image": [rng.random((64, 256), dtype=np.float32)],
+                "centres": [np.array([32.0, 160.0], np.float32)], "valid": [np.ones(2, np.float32)]}
+
+    @classmethod
+    def example_params(cls, tmp_path):
+        return {"view_width": 96, "size": 9, "sigma1": 2.0, "sigma2": 1.0}
+
+    @classmethod
+    def example_size(cls):
+        return None
+
+
+# ============================================================================ signatures
+class _Signatures(Group):
+    """Shared machinery: one-shot prototypes over a preallocated capacity and a W-W
+    map (capacity, N_A) reset at the start of each panorama (R of eq. 5)."""
+
+    recruits = True
+
+    def _setup_common(self, d):
+        cap = self.n
+        self.prototypes = np.zeros((cap, d), np.float32)
+        self._ww = np.zeros((cap, self.p.n_a), np.float32)
+        self._flag = np.zeros(cap, np.bool_)
+        self._touched = np.zeros(cap, np.int64)
+        self._n_touched = 0
+        self._sigma = math.radians(self.p.sigma_azim)
+
+    def _reset_ww(self):
+        self._n_touched = CK.ww_reset_kernel(self._ww, self._touched, self._flag, self._n_touched)
+
+    def set_state(self, state):
+        super().set_state(state)
+        self._flag[:] = False
+        self._n_touched = 0
+        self._ww[...] = 0.0
+
+
+@register_group("place.cxt_gist")
+class GistSignatures(_Signatures):
+    """Gist signatures g (global pathway) and the what–where map MG.
+
+        g_i(t) = 1 − (1/N_GD) Σ_{j=1}^{N_GD} |w_ij^GD(t) − d_j^g(t)|                         (1)
+        dw_ij^GD/dt = d_j^g(t) − w_ij^GD(t)      (one shot: w_i^GD ← d^g at recruitment)   (2)
+        MG(t) = max[(g ⊗ a), MG(t − dt)·(1 − R(t))]                                            (5)
+
+    ``../shared/papers/002_6d8cf0c345f63bc2.txt`` sect. IV and Tab. II (N_A = 5,
+    σ_azim = 30°, N_cxt = 7). a is the vector of N_A azimuth cells at 2πj/N_A with a
+    Gaussian diffusion σ_azim around the image's azimuth. As the paper implements it
+    ("only the N_cxt most recognized gist signatures are read"), g ⊗ a is taken over
+    the N_cxt best signatures of each image: they are what MG, and the landmarks
+    (eq. 3), read. R resets MG at the start of each panorama (one outer step).
+
+    Recruitment (one shot) while ``learn`` is on: each image of the panorama
+    recruits a signature (w ← d^g, g = 1), unless one already reaches ``reuse``
+    (then that one is its signature; ``reuse: 1`` is the paper's: only a perfect
+    recognition). The images are taken in order, each seeing those recruited before it.
+
+    Outputs: ``ww`` MG (N_G, N_A); ``top`` / ``top_value`` (V, N_cxt) the read
+    signatures of each image and their g; ``count`` N_G; ``evaluated`` the g_i
+    computed this step; ``recruited`` this step.
+
+    ``threshold`` RT > 0 passes the read g through LPMP's f^RT(g) = [g − RT]⁺/(1 − RT)
+    (not in the paper): profile similarities of unrelated images sit near 0.8 and
+    MG would be nearly the same everywhere.
+
+    Params: ``n_a`` N_A; ``sigma_azim`` σ_azim [deg]; ``n_cxt`` N_cxt; ``reuse``; ``threshold``.
+    """
+
+    params = {"n_a": _N_A, "sigma_azim": _SIGMA_AZIM, "n_cxt": _N_CXT,
+              "reuse": Param(1.0, float, low=0, high=1,
+                             doc="while learning, an image whose best g ≥ reuse reuses that signature"),
+              "threshold": Param(0.0, float, low=0, high=1, open_high=True,
+                                 doc="RT: the read g go through f^RT(g) = [g − RT]⁺/(1 − RT) (0: none)")}
+    roles = {
+        "descriptors": Input(required=True, ndim=2, dtype="float", doc="d^g of each image (V, N_GD)"),
+        "mask": Input(ndim=1, dtype="number", doc="1 for the images of this panorama (V,)"),
+        "azimuth": Input(ndim=1, dtype="float", doc="azimuth of each image (V,) [rad]"),
+        "learn": Input(topologies=("modulation",), doc="> 0: learn the panorama's images"),
+    }
+    default_size = 4096
+    state = ("prototypes",)
+    main_output = "ww"
+    outputs_doc = {"ww": "MG (N_G, N_A)", "top": "the N_cxt read signatures per image",
+                   "top_value": "their g", "count": "N_G", "evaluated": "g_i computed this step",
+                   "recruited": "signatures recruited this step"}
+
+    def setup(self, inputs):
+        v, d = inputs["descriptors"][0].shape
+        self._v = int(v)
+        self._setup_common(int(d))
+        cap = self.n
+        k = self.p.n_cxt
+        self._dist = np.zeros((self._v, cap), np.float32)
+        self._X = np.zeros((self._v, int(d)), np.float32)
+        self._mask = np.ones(self._v, np.float32)
+        self._az = np.zeros(self._v, np.float64)
+        self._top = np.zeros((self._v, k), np.int64)
+        self._topv = np.zeros((self._v, k), np.float32)
+        self.shape = (cap,)
+        return {"ww": Port((cap, self.p.n_a), np.float32), "top": Port((self._v, k), np.int64),
+                "top_value": Port((self._v, k), np.float32), "count": Port((1,), np.float32),
+                "evaluated": Port((1,), np.float32), "recruited": Port((1,), np.float32)}
+
+    def init(self):
+        self._ww = self.out["ww"]
+
+    def step(self):
+        p = self.p
+        o = self.out
+        self._reset_ww()
+        self._X[...] = self.x("descriptors")
+        if self.has_input("mask"):
+            self._mask[:] = np.asarray(self.x("mask")).reshape(-1)
+        if self.has_input("azimuth"):
+            self._az[:] = np.asarray(self.x("azimuth"), np.float64).reshape(-1)
+        learn = self.modulation("learn", 0.0) > 0.0
+        rows = np.flatnonzero(self._mask > 0)
+        evaluated = 0
+        recruited = 0
+        if not learn:
+            if self.active:
+                batch_distance_kernel(self.prototypes, self._X, self._mask, self.active, self._dist)
+            CK.topk_rows_kernel(self._dist, self.active, self._mask, p.n_cxt, self._top, self._topv)
+            evaluated = self.active * rows.size
+        else:
+            for r in rows:
+                act = self.active
+                if act:
+                    prototype_distance_kernel(self.prototypes, self._X[r], act, self._dist[r])
+                    evaluated += act
+                    best = int(np.argmin(self._dist[r, :act]))
+                    reuse = 1.0 - float(self._dist[r, best]) >= p.reuse
+                else:
+                    reuse = False
+                if not reuse:
+                    new = self.recruit()
+                    if new >= 0:
+                        self.prototypes[new] = self._X[r]
+                        self._dist[r, new] = 0.0
+                        recruited += 1
+                CK.topk_rows_kernel(self._dist[r:r + 1], self.active, self._mask[r:r + 1], p.n_cxt,
+                                    self._top[r:r + 1], self._topv[r:r + 1])
+            self._top[self._mask <= 0] = -1
+            self._topv[self._mask <= 0] = 0.0
+        if p.threshold > 0.0:
+            rt = float(p.threshold)
+            self._topv[...] = np.maximum(self._topv - rt, 0.0) / (1.0 - rt)
+            self._top[self._topv <= 0.0] = -1
+        a = CK.azimuth_cells(self._az, p.n_a, self._sigma)
+        for r in rows:
+            for q in range(p.n_cxt):
+                k = int(self._top[r, q])
+                if k >= 0:
+                    self._n_touched = CK.ww_update_kernel(self._ww, k, float(self._topv[r, q]), a[r],
+                                                          self._touched, self._flag, self._n_touched)
+        o["top"][...] = self._top
+        o["top_value"][...] = self._topv
+        o["count"][0] = self.active
+        o["evaluated"][0] = evaluated
+        o["recruited"][0] = recruited
+
+    @classmethod
+    def example_inputs(cls, params, rng):
+        return {"descriptors": [rng.random((4, 12), dtype=np.float32)],
+                "azimuth": [rng.uniform(0, 6.28, 4).astype(np.float32)], "learn": [np.ones(1, np.float32)]}
+
+    @classmethod
+    def example_links(cls):
+        return {"learn": {"type": "modulation"}}
+
+    @classmethod
+    def example_size(cls):
+        return 32
+
+
+@register_group("place.cxt_landmarks")
+class ContextLandmarks(_Signatures):
+    """Landmark signatures l (local pathway), contextualised by the gist, and ML.
+
+        l_i(t) = (1/N_cxt) Σ_{q=1}^{N_cxt} ( max^q_{k=1..N_G} (w_ik^G g_k(t)) ×
+                 (1 − (1/N_LD) Σ_{j=1}^{N_LD} |w_ij^LD(t) − d_j^l(t)|) )               (3)
+        dw_ij^LD/dt = d_j^l − w_ij^LD  (one shot),    dw_ik^G/dt = l_i(t) · g_k(t)     (4)
+        ML(t) = max[(l ⊗ a), ML(t − dt)·(1 − R(t))]                                      (5)
+
+    ``../shared/papers/002_6d8cf0c345f63bc2.txt`` sect. IV, Tab. II. As the paper
+    implements it, only the N_cxt best gist signatures of the PoI's image are read,
+    and only the landmarks linked to one of them are computed (the others are 0):
+    the number of landmarks evaluated per PoI is bounded by what N_cxt signatures
+    carry, not by N_L — what keeps the cost constant (``evaluated`` counts them).
+
+    Choices where the paper is silent: (i) eq. 4 in one shot: a landmark recruited
+    (l = 1) gets w_ik^G = g_k for the N_cxt read signatures of its image (including
+    the one recruited for that image, g = 1), and no others; (ii) the sum over q of
+    the q-th maxima is averaged over the links the landmark has (|links_i| ≤ N_cxt)
+    rather than N_cxt, so that a landmark learned while fewer than N_cxt signatures
+    existed is not penalised for ever; (iii) a landmark just recruited takes the
+    activity eq. 3 gives it with its new weights (similarity 1), so ML holds the same
+    value at learning as on a perfect revisit. Without a ``context`` link, l_i is
+    the plain similarity (the LPMP and Stack variants); with a ``global`` link, d^l
+    is the concatenation [d^l, d^g of the PoI's image] (Stack_L, sect. VII-A).
+
+    The W-W merging of a PoI takes its ``interpretations`` most active computed
+    landmarks (LPMP's competition: a couple "visual signature – azimuth where it was
+    observed"; the max of eq. 5 over every computed landmark and every PoI would make
+    ML nearly uniform, every landmark reaching ~0.9 on one of 75 PoIs). A PoI that
+    recruits a landmark enters ML through it alone.
+
+    Recruitment while ``learn`` is on: each valid PoI recruits a landmark unless one
+    reaches ``reuse`` (1: only a perfect recognition, the paper's). Outputs:
+    ``ww`` ML (N_L, N_A); ``count`` N_L; ``evaluated`` landmarks computed this step
+    (all PoIs); ``recruited``.
+
+    Params: ``n_a``; ``sigma_azim`` [deg]; ``n_cxt``; ``reuse``; ``interpretations``.
+    """
+
+    params = {"n_a": _N_A, "sigma_azim": _SIGMA_AZIM, "n_cxt": _N_CXT,
+              "reuse": Param(1.0, float, low=0, high=1,
+                             doc="while learning, a PoI whose best similarity ≥ reuse reuses that landmark"),
+              "threshold": Param(0.0, float, low=0, high=1, open_high=True,
+                                 doc="recognition threshold RT: the similarity goes through "
+                                     "f^RT(s) = [s − RT]⁺/(1 − RT) (0: none, the paper's eq. 3)"),
+              "gist_capacity": Param(4096, int, low=1, doc="size of the gist group feeding `context`"),
+              "interpretations": Param(1, int, low=1,
+                                       doc="landmarks per PoI entering ML: the most active (LPMP's "
+                                           "competition; 000_561db3bc90fe481a.txt Tab. 1 'Nb. Int.')")}
+    roles = {
+        "descriptors": Input(required=True, ndim=2, dtype="float", doc="d^l of each PoI (P, N_LD) (rhotheta)"),
+        "mask": Input(ndim=1, dtype="number", doc="1 for the valid PoIs (P,)"),
+        "azimuth": Input(ndim=1, dtype="float", doc="azimuth of each PoI (P,) [rad]"),
+        "view": Input(ndim=1, dtype="number", doc="image of each PoI (P,) (needed with context / global)"),
+        "context": Input(ndim=2, dtype="number", doc="read gist signatures of each image (V, N_cxt) (cxt_gist.top)"),
+        "context_value": Input(ndim=2, dtype="float", doc="their g (V, N_cxt) (cxt_gist.top_value)"),
+        "global": Input(ndim=2, dtype="float", doc="Stack_L: d^g of each image (V, N_GD), concatenated to d^l"),
+        "learn": Input(topologies=("modulation",), doc="> 0: learn the panorama's PoIs"),
+    }
+    default_size = 16384
+    state = ("prototypes", "lnk_g", "lnk_w", "lnk_n", "head", "ent_l", "ent_next", "n_ent")
+    main_output = "ww"
+    outputs_doc = {"ww": "ML (N_L, N_A)", "count": "N_L", "evaluated": "landmarks computed this step",
+                   "recruited": "landmarks recruited this step"}
+
+    def setup(self, inputs):
+        p, n_ld = inputs["descriptors"][0].shape
+        self._p = int(p)
+        self._use_context = bool(inputs.get("context"))
+        if self._use_context and not inputs.get("context_value"):
+            raise BuildError(f"group '{self.name}': a `context` link needs a `context_value` link too "
+                             f"(cxt_gist.top and cxt_gist.top_value)")
+        self._stack = bool(inputs.get("global"))
+        if (self._use_context or self._stack) and not inputs.get("view"):
+            raise BuildError(f"group '{self.name}': `context` / `global` need a `view` link "
+                             f"(the image of each PoI, cxt_focus.view)")
+        n_gd = int(inputs["global"][0].shape[1]) if self._stack else 0
+        if self._use_context:
+            shp = inputs["context"][0].shape
+            self._n_g = None           # gist capacity: learned from the max index seen
+            self._kc = int(shp[1]) if shp is not None else self.p.n_cxt
+        else:
+            self._kc = self.p.n_cxt
+        d = int(n_ld) + n_gd
+        self._setup_common(d)
+        cap = self.n
+        kc = self._kc
+        self.lnk_g = np.zeros((cap, kc), np.int64)
+        self.lnk_w = np.zeros((cap, kc), np.float32)
+        self.lnk_n = np.zeros(cap, np.int64)
+        self._gcap = int(self.p.gist_capacity)
+        self.head = np.full(self._gcap, -1, np.int64)
+        self.ent_l = np.zeros(cap * kc, np.int64)
+        self.ent_next = np.zeros(cap * kc, np.int64)
+        self.n_ent = np.int64(0)
+        self._gval = np.zeros(self._gcap, np.float32)
+        self._stamp = np.zeros(cap, np.int64)
+        self._stamp_id = 0
+        self._x = np.zeros(d, np.float32)
+        self._n_ld = int(n_ld)
+        self._mask = np.ones(self._p, np.float32)
+        self._az = np.zeros(self._p, np.float64)
+        self._counters = np.zeros(2, np.int64)
+        self._cand_i = np.zeros(cap, np.int64)
+        self._cand_l = np.zeros(cap, np.float32)
+        self._cand_s = np.zeros(cap, np.float32)
+        self._none_top = np.full(kc, -1, np.int64)
+        self._none_val = np.zeros(kc, np.float32)
+        self.shape = (cap,)
+        return {"ww": Port((cap, self.p.n_a), np.float32), "count": Port((1,), np.float32),
+                "evaluated": Port((1,), np.float32), "recruited": Port((1,), np.float32)}
+
+    def init(self):
+        self._ww = self.out["ww"]
+
+    def _grow_gist(self, k):
+        if k >= self._gcap:
+            raise BuildError(f"group '{self.name}': gist signature {k} beyond gist_capacity={self._gcap} "
+                             f"(set it to the gist group's size)")
+
+    def step(self):
+        p = self.p
+        o = self.out
+        self._reset_ww()
+        X = self.x("descriptors")
+        if self.has_input("mask"):
+            self._mask[:] = np.asarray(self.x("mask")).reshape(-1)
+        if self.has_input("azimuth"):
+            self._az[:] = np.asarray(self.x("azimuth"), np.float64).reshape(-1)
+        view = np.asarray(self.x("view")).reshape(-1).astype(np.int64) if self.has_input("view") else None
+        G = self.x("global") if self._stack else None
+        if self._use_context:
+            top = np.asarray(self.x("context"), np.int64)
+            topv = np.asarray(self.x("context_value"), np.float32)
+            mx = int(top.max()) if top.size else -1
+            if mx >= 0:
+                self._grow_gist(mx)
+        learn = self.modulation("learn", 0.0) > 0.0
+        a_all = CK.azimuth_cells(self._az, p.n_a, self._sigma)
+        self._counters[0] = 0
+        recruited = 0
+        for r in np.flatnonzero(self._mask > 0):
+            self._x[:self._n_ld] = X[r]
+            if G is not None:
+                self._x[self._n_ld:] = G[view[r]]
+            if self._use_context:
+                t_idx, t_val = top[view[r]], topv[view[r]]
+            else:
+                t_idx, t_val = self._none_top, self._none_val
+            self._stamp_id += 1
+            nc = CK.landmarks_poi_kernel(
+                self.prototypes, self._x, self.active, self._use_context, t_idx, t_val,
+                self.head, self.ent_l, self.ent_next, self.lnk_g, self.lnk_w, self.lnk_n, self._gval,
+                self._stamp, self._stamp_id, float(p.threshold), self._cand_i, self._cand_l, self._cand_s,
+                self._counters)
+            if nc:
+                c = int(np.argmax(self._cand_s[:nc]))
+                best, bi = float(self._cand_s[c]), int(self._cand_i[c])
+            else:
+                best, bi = -1.0, -1
+            if not learn or (bi >= 0 and best >= p.reuse):
+                self._n_touched = CK.winners_ww_kernel(self._cand_i, self._cand_l, nc, p.interpretations,
+                                                       self._ww, a_all[r], self._touched, self._flag,
+                                                       self._n_touched)
+                continue
+            new = self.recruit()
+            if new < 0:                               # capacity exhausted: recognition only
+                self._n_touched = CK.winners_ww_kernel(self._cand_i, self._cand_l, nc, p.interpretations,
+                                                       self._ww, a_all[r], self._touched, self._flag,
+                                                       self._n_touched)
+                continue
+            recruited += 1
+            self.prototypes[new] = self._x
+            act = 1.0
+            if self._use_context:
+                sel = t_idx >= 0
+                ks, ws = t_idx[sel], t_val[sel]
+                nl = ks.size
+                self.lnk_g[new, :nl] = ks
+                self.lnk_w[new, :nl] = ws
+                self.lnk_n[new] = nl
+                e0 = int(self.n_ent)
+                for q, k in enumerate(ks):           # ≤ N_cxt links: the inverted lists gist → landmarks
+                    e = e0 + q
+                    self.ent_l[e] = new
+                    self.ent_next[e] = self.head[k]
+                    self.head[k] = e
+                self.n_ent = np.int64(e0 + nl)
+                act = float((ws * ws).sum() / nl) if nl else 0.0
+            self._n_touched = CK.ww_update_kernel(self._ww, new, act, a_all[r], self._touched, self._flag,
+                                                  self._n_touched)
+        o["count"][0] = self.active
+        o["evaluated"][0] = float(self._counters[0])
+        o["recruited"][0] = recruited
+
+    @classmethod
+    def example_inputs(cls, params, rng):
+        return {"descriptors": [rng.random((6, 10), dtype=np.float32)],
+                "azimuth": [rng.uniform(0, 6.28, 6).astype(np.float32)], "learn": [np.ones(1, np.float32)]}
+
+    @classmethod
+    def example_links(cls):
+        return {"learn": {"type": "modulation"}}
+
+    @classmethod
+    def example_size(cls):
+        return 64
+
+
+# ============================================================================ categories
+@register_group("place.cxt_categories")
+class ContextCategories(Group):
+    """Contexts c (eq. 6) or contextualised places p (eq. 7): categories of W-W patterns.
+
+        c_i(t) = 1 − (1/(ρ_MG N_MG)) Σ_{j=1}^{ρ_MG N_MG} max^q |w_ij^MG(t) − m_j^g(t)|                 (6)
+        p_i(t) = (1/N_cxt) Σ_{q=1}^{N_cxt} H( max^q_{k=1..N_C} (w_ik^C c_k(t)) ) ×
+                 (1 − (1/(ρ_ML N_ML)) Σ_{h=1}^{ρ_ML N_ML} max^h |w_ij^ML(t) − m_j^l(t)|)             (7)
+        dw_ij/dt = m_j − w_ij (one shot),   dw_ik^C/dt = p_i · c_k                       (as (2), (4))
+
+    ``../shared/papers/002_6d8cf0c345f63bc2.txt`` sect. IV and Tab. II (ρ_M = 0.33,
+    N_cxt = 7), shared vigilance v (sect. IV: "whenever none of the learned places
+    activities is greater than a vigilance level v, new categories (signatures,
+    contexts and places) and associations are learned").
+
+    Reading: ρ_M is "the ratio of the W-W pattern used to code for a place that is
+    necessary and sufficient in order to recognize it" (robustness to occlusion): the
+    sum runs over the ⌈ρ_M W_i⌉ best-matching couples (smallest |w − m|) among the
+    W_i couples the cell learned (its non-zero afferents; couples below ``prune``
+    × the pattern's max are not kept: the pruning of weak links — an absent couple
+    of weight w costs only w in |w − m|, so the tails of the azimuth diffusion would
+    match everywhere and make every place recognised everywhere). With a ``context`` link (the N_cxt
+    best contexts of a ``cxt_categories`` group), only the cells linked to one of
+    them are computed — the others are 0 — and the Heaviside term counts the cell's
+    linked contexts among the read ones; as for the landmarks the sum over q is
+    averaged over the cell's links (≤ N_cxt) so that an in-context cell has the
+    factor 1 (the paper's stated purpose of H: same dynamics, same vigilance).
+    Stack_P: several ``in`` links are concatenated (MG then ML).
+
+    Recruitment while ``learn`` is on (and ``learning``): one cell, w ← m (couples
+    > prune · max m), linked to the read contexts (w^C = c_k > 0 → H = 1); it is at 1 at
+    once. ``novel`` = 1 when no cell reaches the vigilance (fed back with delay 1
+    into ``place.learn_signal``: the next panorama learns). ``top`` the N_cxt best
+    cells (for a downstream group's context). ``evaluated`` counts the cells computed.
+
+    Params: ``rho_m`` ρ_M; ``n_cxt`` N_cxt; ``vigilance`` v (runtime); ``learning``
+    (runtime: false during exploration); ``prune``.
+    """
+
+    params = {
+        "rho_m": Param(0.33, float, low=0, high=1, open_low=True, doc="ρ_M, ratio of required W-W couples (Tab. II)"),
+        "n_cxt": _N_CXT,
+        "vigilance": Param(0.8, float, low=0, high=1, runtime=True, doc="v: novel when the best cell is below"),
+        "learning": Param(True, bool, runtime=True, doc="false: no novelty, no recruitment (exploration)"),
+        "max_couples": Param(1024, int, low=1, doc="capacity of a cell's pattern (the strongest kept)"),
+        "context_capacity": Param(1024, int, low=1, doc="size of the group feeding `context`"),
+        "prune": Param(0.5, float, low=0, high=1,
+                       doc="learned couples with w ≤ prune · max(m) are not kept (pruned links)"),
+    }
+    roles = {
+        "in": Input(required=True, multiple=True, ndim=(1, 2), dtype="float",
+                    doc="W-W map(s) MG / ML (N, N_A); several are concatenated (Stack_P)"),
+        "context": Input(ndim=1, dtype="number", doc="the N_cxt best contexts (a cxt_categories' `top`)"),
+        "learn": Input(topologies=("modulation",), doc="> 0: recruit a cell"),
+    }
+    recruits = True
+    default_size = 1024
+    state = ("ptr", "pat_j", "pat_w", "cl_k", "cl_n", "head", "ent_c", "ent_next", "n_ent")
+    outputs_doc = {"out": "c_i or p_i", "winner": "best cell (−1: none)", "best": "its activity",
+                   "novel": "1 when no cell reaches the vigilance", "recruited": "a cell was recruited",
+                   "count": "learned cells", "top": "the N_cxt best cells", "top_value": "their activity",
+                   "evaluated": "cells computed this step"}
+
+    def setup(self, inputs):
+        sizes = [int(np.prod(i.shape)) for i in inputs["in"]]
+        self._sizes = sizes
+        self._m = np.zeros(sum(sizes), np.float32)
+        cap = self.n
+        k = self.p.n_cxt
+        self._use_context = bool(inputs.get("context"))
+        self.ptr = np.zeros(cap + 1, np.int64)
+        mc = int(self.p.max_couples)
+        self.pat_j = np.zeros(cap * mc, np.int64)
+        self.pat_w = np.zeros(cap * mc, np.float32)
+        self.cl_k = np.zeros((cap, k), np.int64)
+        self.cl_n = np.zeros(cap, np.int64)
+        self.head = np.full(int(self.p.context_capacity), -1, np.int64)
+        self.ent_c = np.zeros(cap * k, np.int64)
+        self.ent_next = np.zeros(cap * k, np.int64)
+        self.n_ent = np.int64(0)
+        self._intop = np.zeros(self.head.size, np.bool_)
+        self._stamp = np.zeros(cap, np.int64)
+        self._stamp_id = 0
+        self._cells = np.zeros(cap, np.int64)
+        self._factor = np.zeros(cap, np.float64)
+        self._all = np.arange(cap, dtype=np.int64)
+        self._scratch = np.zeros(mc, np.float32)
+        return {"out": Port(self.shape), "winner": Port((1,), np.int64), "best": Port((1,), np.float32),
+                "novel": Port((1,), np.float32), "recruited": Port((1,), np.bool_),
+                "count": Port((1,), np.float32), "top": Port((k,), np.int64), "top_value": Port((k,), np.float32),
+                "evaluated": Port((1,), np.float32)}
+
+    def _grow_head(self, k):
+        if k >= self.head.size:
+            raise BuildError(f"group '{self.name}': context {k} beyond context_capacity={self.head.size} "
+                             f"(set it to the context group's size)")
+
+    def _gather(self):
+        o = 0
+        for link, n in zip(self.inputs["in"], self._sizes):
+            self._m[o:o + n] = link.x.reshape(-1)
+            o += n
+
+    def step(self):
+        p = self.p
+        o = self.out
+        out = o["out"].reshape(-1)
+        self._gather()
+        out[:] = 0.0
+        n = self.active
+        if self._use_context:
+            top = np.asarray(self.x("context"), np.int64).reshape(-1)
+            mx = int(top.max()) if top.size else -1
+            if mx >= 0:
+                self._grow_head(mx)
+            self._stamp_id += 1
+            nc = CK.context_candidates_kernel(top, self.head, self.ent_c, self.ent_next, self._stamp,
+                                              self._stamp_id, self.cl_k, self.cl_n, self._intop,
+                                              self._cells, self._factor)
+            cells = self._cells[:nc]
+            CK.category_kernel(self.ptr, self.pat_j, self.pat_w, self._m, float(p.rho_m), cells, nc,
+                               self._scratch, out)
+            out[cells] *= self._factor[:nc]
+        else:
+            nc = n
+            CK.category_kernel(self.ptr, self.pat_j, self.pat_w, self._m, float(p.rho_m), self._all, n,
+                               self._scratch, out)
+        winner = int(np.argmax(out[:n])) if n else -1
+        best = float(out[winner]) if n else 0.0
+        novel = p.learning and (n == 0 or best < p.vigilance)
+        o["recruited"][0] = False
+        if p.learning and self.modulation("learn", 0.0) > 0.0:
+            k = self._learn(top if self._use_context else None)
+            if k >= 0:
+                out[k] = 1.0
+                winner, best, novel = k, 1.0, False
+                o["recruited"][0] = True
+        o["novel"][0] = 1.0 if novel else 0.0
+        o["winner"][0] = winner
+        o["best"][0] = best
+        o["count"][0] = self.active
+        o["evaluated"][0] = nc
+        kk = p.n_cxt
+        o["top"][:] = -1
+        o["top_value"][:] = 0.0
+        if self.active:
+            act = out[:self.active]
+            m = min(kk, act.size)
+            idx = np.argpartition(-act, m - 1)[:m] if m < act.size else np.arange(act.size)
+            idx = idx[np.lexsort((idx, -act[idx]))]
+            idx = idx[act[idx] > 0]
+            o["top"][:idx.size] = idx
+            o["top_value"][:idx.size] = act[idx]
+
+    def _learn(self, top) -> int:
+        k = self.recruit()
+        if k < 0:
+            return -1
+        mx = float(self._m.max()) if self._m.size else 0.0
+        j = np.flatnonzero(self._m > max(self.p.prune * mx, 1e-6))
+        mc = int(self.p.max_couples)
+        if j.size > mc:                                   # keep the strongest couples
+            j = np.sort(j[np.argsort(-self._m[j], kind="stable")[:mc]])
+        s = int(self.ptr[k])
+        e = s + j.size
+        self.pat_j[s:e] = j
+        self.pat_w[s:e] = self._m[j]
+        self.ptr[k + 1] = e
+        if top is not None:
+            ks = top[top >= 0]
+            nl = ks.size
+            self.cl_k[k, :nl] = ks
+            self.cl_n[k] = nl
+            e0 = int(self.n_ent)
+            for q, c in enumerate(ks):
+                self._grow_head(int(c))
+                self.ent_c[e0 + q] = k
+                self.ent_next[e0 + q] = self.head[c]
+                self.head[c] = e0 + q
+            self.n_ent = np.int64(e0 + nl)
+        return k
+
+    @classmethod
+    def example_inputs(cls, params, rng):
+        return {"in": [rng.random((8, 5), dtype=np.float32)], "learn": [np.ones(1, np.float32)]}
+
+    @classmethod
+    def example_links(cls):
+        return {"learn": {"type": "modulation"}}
+
+    @classmethod
+    def example_size(cls):
+        return 16

@@ -1,0 +1,28 @@
+# Cxt_P — contextualisation at the places only (../shared/papers/002_6d8cf0c345f63bc2.txt
+# sect. VII-A): contexts c (eq. 6) over MG; only the places linked to the N_cxt
+# best contexts are computed (eq. 7, Heaviside term); the landmarks are LPMP's.
+include: cxt_base.yaml
+network: cxt_p
+doc: Context-based place cells, contexts at the places only (Cxt_P)
+params:
+  gist: allprof
+groups:
+  gist:
+    type: place.cxt_gist
+    size: "${gists}"
+    params: {n_a: "${n_a}", sigma_azim: "${sigma_azim}", n_cxt: "${n_cxt}", reuse: "${gist_reuse}",
+             threshold: "${gist_rt}"}
+  contexts:
+    type: place.cxt_categories
+    size: "${contexts}"
+    params: {rho_m: "${rho_m}", n_cxt: "${n_cxt}", vigilance: "${vigilance}", prune: "${prune}",
+             context_capacity: "${contexts}"}
+links:
+  - {from: views.gist, to: gist, role: descriptors}
+  - {from: views.valid, to: gist, role: mask}
+  - {from: views.azimuth, to: gist, role: azimuth}
+  - {from: gist.ww, to: contexts, role: in}
+  - {from: learn, to: gist, role: learn, type: modulation}
+  - {from: learn, to: contexts, role: learn, type: modulation}
+  - {from: contexts.top, to: places, role: context}
+record: [gist.count, contexts.count, places.evaluated]

@@ -1,0 +1,247 @@
+"""Experiments 1 and 2 of the context-based place-cell paper
+(../shared/papers/002_6d8cf0c345f63bc2.txt sect. VI–VII) on the synthetic route
+``groups/io/world/cxt_abc.yaml`` (three visually different areas A, B, C, sect. V-A).
+
+Protocol (sect. V-A): learning panoramas every d_learn = 0.93 m along the 63.1 m
+path, 15 images each (the robot stopped); exploration panoramas every
+d_explo = 0.71 m (offset by 0.35 m), 7 images each (moving), learning off. A place
+is learned whenever no place cell reaches the vigilance v (then the next panorama
+learns: at most every other one).
+
+- Experiment 1: places recruited on the learning panoramas vs v ∈ {0.6, 0.7, 0.8,
+  0.9, 0.98}, one pathway at a time: rhotheta (networks/cxt_base.yaml) and the
+  global descriptors proflum, profcol, profgab, allprof (networks/cxt_gist.yaml).
+- Experiment 2: the six models at v = 0.8 (Cxt_LP, Cxt_L, Cxt_P, Stack_L, Stack_P,
+  LPMP = the local pathway cxt_base.yaml): 3WD, MAP, WNR (neurosim.eval, sect.
+  VII-B) on the exploration panoramas, and the framerate (images/s) over time.
+
+``python scripts/context_variants.py --out DIR [--quick]`` writes results.json,
+exp1.png, exp2_scores.png, exp2_framerate.png. ``--quick``: 600×120 panoramas,
+176-px images, twice the spacings. Nordland (learn summer, explore winter) is not
+run by this version of the script (see the closing note in results.json).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+import groups  # noqa: E402,F401
+from neurosim import eval as ev  # noqa: E402
+from neurosim.network import build  # noqa: E402
+from neurosim.spec import load_spec  # noqa: E402
+
+WORLD = ROOT / "groups" / "io" / "world" / "cxt_abc.yaml"
+NETS = ROOT / "networks"
+LENGTH = 63.1
+MODELS = {"Cxt_LP": "cxt_lp", "Cxt_L": "cxt_l", "Cxt_P": "cxt_p", "Stack_L": "stack_l",
+          "Stack_P": "stack_p", "LPMP": "cxt_base"}
+STATEFUL = ("gist", "landmarks", "contexts", "places")
+
+
+def settings(quick: bool) -> dict:
+    if quick:
+        return dict(width=600, height=120, view_width=176, d_learn=1.86, d_explo=1.42, offset=0.7)
+    return dict(width=1500, height=240, view_width=440, d_learn=0.93, d_explo=0.71, offset=0.35)
+
+
+def overrides(s: dict, phase: str, **params) -> dict:
+    ov = {"world": str(WORLD), "width": s["width"], "height": s["height"], "view_width": s["view_width"]}
+    if phase == "learn":
+        ov.update({"step": s["d_learn"], "n_views": 15, "groups.robot.params.start": [0.0, 0.0],
+                   "groups.robot.params.end": [LENGTH, 0.0]})
+    else:
+        ov.update({"step": s["d_explo"], "n_views": 7, "groups.robot.params.start": [s["offset"], 0.0],
+                   "groups.robot.params.end": [LENGTH - s["offset"], 0.0]})
+    ov.update(params)
+    return ov
+
+
+def learn_phase(net_name: str, s: dict, **params):
+    net = build(load_spec(NETS / f"{net_name}.yaml", overrides(s, "learn", **params), record=[]), seed=0)
+    xs, dts, counts, learned_at = [], [], [], []
+    while True:
+        t = time.perf_counter()
+        try:
+            net.step()
+        except Exception as e:                       # EndOfData ends the route
+            if type(e).__name__ != "EndOfData":
+                raise
+            break
+        if net.stopped_by_signal:
+            break
+        dts.append(time.perf_counter() - t)
+        pl = net.groups["places"]
+        x = float(net.groups["robot"].out["pose"][0])
+        xs.append(x)
+        if pl.out["recruited"][0]:
+            learned_at.append(x)
+        counts.append(int(pl.active))
+        if len(xs) >= net.groups["robot"].length():
+            break
+    return net, {"x": xs, "dt": dts, "places": counts, "learned_at": learned_at}
+
+
+def explore_phase(net_name: str, learned, s: dict, **params):
+    ov = overrides(s, "explore", **params)
+    ov["groups.places.params.learning"] = False
+    if "contexts" in learned.groups:
+        ov["groups.contexts.params.learning"] = False
+    net = build(load_spec(NETS / f"{net_name}.yaml", ov, record=[]), seed=0)
+    only = {g for g in STATEFUL if g in net.groups}
+    arrays, meta = learned.get_state(only)
+    meta = dict(meta, step=0)
+    net.set_state(arrays, meta, only=only)
+    n_places = learned.groups["places"].active
+    learned.close()
+    xs, dts, act = [], [], []
+    for _ in range(net.groups["robot"].length()):
+        t = time.perf_counter()
+        net.step()
+        dts.append(time.perf_counter() - t)
+        xs.append(float(net.groups["robot"].out["pose"][0]))
+        act.append(net.groups["places"].out["out"][:n_places].copy())
+    ev_l = float(net.groups["landmarks"].out["evaluated"][0])
+    net.close()
+    return {"x": xs, "dt": dts, "act": np.array(act), "landmarks_evaluated_last": ev_l}
+
+
+def experiment1(s, vigilances):
+    out = {}
+    for desc in ("rhotheta", "proflum", "profcol", "profgab", "allprof"):
+        out[desc] = {}
+        for v in vigilances:
+            if desc == "rhotheta":
+                net, r = learn_phase("cxt_base", s, vigilance=v)
+            else:
+                net, r = learn_phase("cxt_gist", s, vigilance=v, gist=desc)
+            out[desc][str(v)] = r["places"][-1]
+            net.close()
+            print(f"  exp1 {desc:8s} v={v}: {r['places'][-1]} places / {len(r['x'])} learning panoramas",
+                  flush=True)
+    return out
+
+
+def experiment2(s):
+    res = {}
+    for label, name in MODELS.items():
+        net, lr = learn_phase(name, s, vigilance=0.8)
+        pos = np.array(lr["learned_at"])
+        ex = explore_phase(name, net, s, vigilance=0.8)
+        A = ex["act"]
+        q = np.c_[ex["x"], np.zeros(len(ex["x"]))]
+        P = np.c_[pos, np.zeros(len(pos))]
+        sc = {"places": int(len(pos))}
+        if len(pos) > 3:
+            sc["3WD"] = ev.three_winners_distance(A, q, P)
+            sc["MAP"] = ev.mean_average_precision(A, q, P)
+            sc["WNR"] = ev.winners_to_noise_ratio(A)
+        n_img_l, n_img_e = 15, 7
+        fr_l = [n_img_l / d for d in lr["dt"][2:]]          # the first steps compile numba kernels
+        fr_e = [n_img_e / d for d in ex["dt"][1:]]
+        sc["framerate_learn_start"] = float(np.median(fr_l[:5])) if fr_l else None
+        sc["framerate_learn_end"] = float(np.median(fr_l[-5:])) if fr_l else None
+        sc["framerate_explore"] = float(np.median(fr_e)) if fr_e else None
+        sc["framerate_over_time"] = fr_l + fr_e
+        sc["landmarks_evaluated_last"] = ex["landmarks_evaluated_last"]
+        res[label] = sc
+        print(f"  exp2 {label:8s}: " + ", ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}"
+                                                 for k, v in sc.items() if k != "framerate_over_time"),
+              flush=True)
+    return res
+
+
+def ordering(res: dict) -> dict:
+    ok = {k: v for k, v in res.items() if "3WD" in v}
+    if len(ok) < 6:
+        return {"checked": False, "why": "a model learned too few places for the scores"}
+    cxt = ("Cxt_LP", "Cxt_L", "Cxt_P")
+    best3 = min(ok, key=lambda k: ok[k]["3WD"])
+    bestw = max(ok, key=lambda k: ok[k]["WNR"])
+    return {
+        "checked": True,
+        "context_best_on_3WD": best3 in cxt, "best_3WD": best3,
+        "context_best_on_WNR": bestw in cxt, "best_WNR": bestw,
+        "LPMP_lowest_on_3WD": max(ok, key=lambda k: ok[k]["3WD"]) == "LPMP",
+        "stacking_lower_MAP": max(ok[k]["MAP"] for k in ("Stack_L", "Stack_P"))
+        < min(ok[k]["MAP"] for k in cxt),
+        "cxt_lp_framerate_end_over_start": (ok["Cxt_LP"]["framerate_learn_end"]
+                                            / ok["Cxt_LP"]["framerate_learn_start"]),
+    }
+
+
+def plots(out: Path, e1: dict, e2: dict, vig):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for d, r in e1.items():
+        ax.plot(vig, [r[str(v)] for v in vig], "o-", label=d)
+    ax.set_xlabel("vigilance v")
+    ax.set_ylabel("places recruited")
+    ax.legend()
+    ax.set_title("Experiment 1 (cf. Fig. 4)")
+    fig.tight_layout()
+    fig.savefig(out / "exp1.png", dpi=110)
+    plt.close(fig)
+    fig, axs = plt.subplots(1, 3, figsize=(11, 3.5))
+    names = [k for k in e2 if "3WD" in e2[k]]
+    for ax, m in zip(axs, ("3WD", "MAP", "WNR")):
+        ax.bar(names, [e2[k][m] for k in names])
+        ax.set_title(m)
+        ax.tick_params(axis="x", rotation=45)
+    fig.suptitle("Experiment 2 (cf. Fig. 5)")
+    fig.tight_layout()
+    fig.savefig(out / "exp2_scores.png", dpi=110)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for k, r in e2.items():
+        ax.plot(r["framerate_over_time"], label=k, lw=1)
+    ax.set_yscale("log")
+    ax.set_xlabel("panorama (learning, then exploration)")
+    ax.set_ylabel("images / s")
+    ax.legend(fontsize=8)
+    ax.set_title("Framerate over time (cf. Fig. 6)")
+    fig.tight_layout()
+    fig.savefig(out / "exp2_framerate.png", dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default=str(ROOT / "results" / "context_variants"))
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    s = settings(args.quick)
+    vig = [0.6, 0.7, 0.8, 0.9, 0.98]
+    t0 = time.perf_counter()
+    print("experiment 1", flush=True)
+    e1 = experiment1(s, vig)
+    print("experiment 2", flush=True)
+    e2 = experiment2(s)
+    order = ordering(e2)
+    res = {"quick": args.quick, "settings": s, "experiment1": e1, "experiment2": e2, "ordering": order,
+           "nordland": "not run: this version covers the synthetic route only",
+           "seconds": time.perf_counter() - t0}
+    (out / "results.json").write_text(json.dumps(res, indent=1, default=float))
+    try:
+        plots(out, e1, e2, vig)
+    except ImportError:
+        print("matplotlib missing: no figures", file=sys.stderr)
+    print(json.dumps(order, indent=1))
+    print(f"wrote {out}/results.json ({res['seconds']:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
