@@ -5,7 +5,7 @@
 # action (or the population vector, readout: population) drives the robot
 # (io.robot action mode, read with delay 1). Load the learned state of
 # homing_learn.yaml (same groups and links but this action link) before
-# running: scripts/lpmp_homing.py does both phases.
+# running: scripts/homing.py does both phases.
 include: homing_learn.yaml
 network: homing
 doc: PerAc homing driven by LPMP place cells in the synthetic room

@@ -3,7 +3,7 @@
 # route over the homing ring h0..h7 of the room, 1 m around the goal, and a
 # place is learned at each: set learn_steps). Same groups and links as
 # homing.yaml but the action link, so its learned state loads there
-# (scripts/lpmp_homing.py).
+# (scripts/homing.py).
 include: lpmp.yaml
 network: homing_learn
 doc: LPMP place cells learning place–action associations around a goal

@@ -8,7 +8,7 @@
 # novelty of the previous step: set `vigilance` > 0 and link ec.novel → learn).
 # Defaults: Tab. 1, Fig. 9 column (indoor room, 1500×240 panoramas, soft
 # competition with 4 interpretations, no extended STM, ρ_L = 1), a 4.8 m line
-# swept every 2 cm; scripts/lpmp_*.py set the experiments' variants.
+# swept every 2 cm; scripts/place_fields.py, homing.py and lpmp_nordland.py set the experiments' variants.
 network: lpmp
 doc: LPMP visual place cells (Pr, Ph, PrPh, EC-DG) on the synthetic world
 params:

@@ -1,4 +1,5 @@
-"""Shared machinery of the LPMP experiment scripts (``scripts/lpmp_*.py``):
+"""Shared machinery of the LPMP experiment scripts (``scripts/place_fields.py``,
+``scripts/homing.py``, ``scripts/lpmp_nordland.py``):
 the learn-then-sweep protocol of ../shared/papers/000_561db3bc90fe481a.txt
 Figs. 9, 11, 12 on the synthetic world, and the place-field measures.
 
@@ -141,13 +142,15 @@ def _interval_len(mask: np.ndarray, s: np.ndarray, centre: int) -> float:
 
 def field_metrics(res: dict) -> dict:
     """Per curve: activity at its learned place, field width at half height (above
-    the curve's minimum over the sweep) and at half maximum, overlap of neighbouring
+    the curve's minimum over the sweep) and at half maximum, the "useful diameter"
+    (our reading of the paper's sect. 2.3 phrase: the extent around the place
+    where the cell still responds, above its minimum by 10 % of its range), overlap of neighbouring
     fields (length where both are above their half height), and the fraction of
     sweep positions whose winner is the nearest learned place."""
     s, places, act = res["s"], res["places"], res["act"]
     n = len(places)
     idx = [int(np.argmin(np.abs(s - d))) for d in places]
-    peak, width_hh, width_hm, above = [], [], [], []
+    peak, width_hh, width_hm, above, useful = [], [], [], [], []
     for k in range(n):
         c = act[:, k]
         pk = float(c[idx[k]])
@@ -155,6 +158,7 @@ def field_metrics(res: dict) -> dict:
         hh = c >= lo + 0.5 * (pk - lo) if pk > lo else np.zeros_like(c, bool)
         peak.append(pk)
         width_hh.append(_interval_len(hh, s, idx[k]))
+        useful.append(_interval_len(c >= lo + 0.1 * (pk - lo), s, idx[k]) if pk > lo else 0.0)
         width_hm.append(_interval_len(c >= 0.5 * pk, s, idx[k]) if pk > 0 else 0.0)
         above.append(hh)
     ds = float(np.median(np.abs(np.diff(s)))) if len(s) > 1 else 0.0
@@ -167,6 +171,7 @@ def field_metrics(res: dict) -> dict:
         "is_max_at_own_place": [bool(int(np.argmax(act[idx[k]])) == k) for k in range(n)],
         "width_half_height_m": width_hh,
         "width_half_max_m": width_hm,
+        "useful_diameter_m": useful,
         "overlap_m": overlap,
         "winner_is_nearest": float(np.mean(winner == nearest)),
         "winner_is_nearest_within_places": float(np.mean((winner == nearest)[inside])),

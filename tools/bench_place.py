@@ -5,7 +5,9 @@ cells, 20 focus points per panorama), and panoramas/s of the whole
 ``networks/lpmp.yaml`` on a 1500×240 synthetic route at the start and at the
 end of a long run (a place learned every 4 panoramas), for the inner-scale
 network (one focus point per iteration, keys ``lpmp_*``) and its batch form
-``networks/lpmp_batch.yaml`` (keys ``lpmp_batch_*``)."""
+``networks/lpmp_batch.yaml`` (keys ``lpmp_batch_*``; the same activities), and
+the batch form with Pr's full landmark scan (``pruning: false``, keys
+``lpmp_batch_fullscan_*``) to give the pruning's speed-up measured in the same run."""
 from __future__ import annotations
 
 import math
@@ -46,15 +48,22 @@ def group_costs(n_landmarks: int, n_places: int, repeats: int) -> dict:
     """ms per panorama (20 points) of Pr, PrPh and EC-DG with ``n_landmarks`` learned
     landmarks (and as many triplets) and ``n_places`` place cells."""
     rng = np.random.default_rng(0)
-    view = rng.random(VIEW, dtype=np.float32)
-    pr = drive("place.pr", {}, {"view": [view]}, size=n_landmarks,
-               links={"view": {"type": "one_to_all", "learning": "one_shot", "weights": {"init": "zeros"}}})
-    pr.group.inputs["view"][0].w[:] = rng.random((n_landmarks, VIEW), dtype=np.float32)
-    pr.group.active = n_landmarks
+    view = rng.random(VIEW, dtype=np.float32).reshape(32, 32)
+    protos = rng.random((n_landmarks, VIEW), dtype=np.float32)
+    prs = {}
+    for pruning in (True, False):
+        h = drive("place.pr", {"pruning": pruning}, {"view": [view]}, size=n_landmarks,
+                  links={"view": {"type": "one_to_all", "learning": "one_shot", "weights": {"init": "zeros"}}})
+        h.group.inputs["view"][0].w[:] = protos
+        h.group.active = n_landmarks
+        prs[pruning] = h
+    pr = prs[True]
 
-    def run_pr():
-        for _ in range(POINTS):
-            pr.group.step()
+    def stepper(g):
+        def run():
+            for _ in range(POINTS):
+                g.step()
+        return run
 
     l = pr.out["out"]
     th = K.ring_activity(1.0, 90, 0.33, "linear", 0, 2 * math.pi, True).astype(np.float32)
@@ -81,15 +90,22 @@ def group_costs(n_landmarks: int, n_places: int, repeats: int) -> dict:
     for k in range(n_places):
         w[k, k * per:(k + 1) * per] = 1.0
     ec.group.active = n_places
-    return {"pr_ms": _median_ms(run_pr, repeats), "prph_ms": _median_ms(run_prph, repeats),
-            "ec_ms": _median_ms(ec.group.step, repeats)}
+    # random prototypes are the worst case of the pruned scan (all at the same distance: nothing pruned)
+    return {"pr_ms": _median_ms(stepper(pr.group), repeats),
+            "pr_fullscan_ms": _median_ms(stepper(prs[False].group), repeats),
+            "prph_ms": _median_ms(run_prph, repeats), "ec_ms": _median_ms(ec.group.step, repeats)}
 
 
-def network_run(panoramas: int, period: int, network: str = "lpmp", prefix: str = "lpmp") -> dict:
+FRONT_END = ("robot", "camera", "gradient", "focus", "views")
+
+
+def network_run(panoramas: int, period: int, network: str = "lpmp", prefix: str = "lpmp",
+                extra: dict | None = None) -> dict:
     """panoramas/s of networks/lpmp.yaml (1500×240) back and forth on the campus line,
-    learning a place every ``period`` panoramas; split by group at start and end."""
+    learning a place every ``period`` panoramas; split by group at start and end
+    (``*_ms_*_front_end``: the camera and vision groups, which are not LPMP's)."""
     n_places = panoramas // period + 8
-    ov = {"world": "campus", "learn_steps": [], "places": n_places,
+    ov = {"world": "campus", "learn_steps": [], "places": n_places, **(extra or {}),
           "landmarks": n_places * POINTS + 64, "triplets": n_places * POINTS + 64,
           "groups.learn.params.period": period,
           "groups.robot.params.trajectory": "line", "groups.robot.params.step": 0.1,
@@ -116,10 +132,10 @@ def network_run(panoramas: int, period: int, network: str = "lpmp", prefix: str 
            f"{prefix}_panoramas": int(net.step_count), f"{prefix}_places_learned": int(net.groups["ec"].active),
            f"{prefix}_landmarks_learned": int(net.groups["pr"].active),
            f"{prefix}_triplets_learned": int(net.groups["prph"].active)}
-    for k, v in split0.items():
-        out[f"{prefix}_ms_start_{k.strip('[]').replace(' ', '_')}"] = v
-    for k, v in split1.items():
-        out[f"{prefix}_ms_end_{k.strip('[]').replace(' ', '_')}"] = v
+    for when, split in (("start", split0), ("end", split1)):
+        for k, v in split.items():
+            out[f"{prefix}_ms_{when}_{k.strip('[]').replace(' ', '_')}"] = v
+        out[f"{prefix}_ms_{when}_front_end"] = sum(v for k, v in split.items() if k in FRONT_END)
     net.close()
     return out
 
@@ -133,6 +149,11 @@ def run(quick: bool = False) -> dict:
     n = 200 if quick else 2000
     out.update(network_run(n, 4))
     out.update(network_run(n, 4, "lpmp_batch", "lpmp_batch"))
+    # the same batch network with the full landmark scan (the code before the pruning), same run
+    out.update(network_run(n, 4, "lpmp_batch", "lpmp_batch_fullscan", {"groups.pr.params.pruning": False}))
+    for when in ("start", "end"):
+        out[f"lpmp_batch_pruning_speedup_{when}"] = (out[f"lpmp_batch_pano_per_s_{when}"]
+                                                     / out[f"lpmp_batch_fullscan_pano_per_s_{when}"])
     return out
 
 

@@ -17,18 +17,25 @@ GAUSS_FACTOR = 1.0 / (2.0 * math.sqrt(2.0 * math.log(2.0)))
 
 
 # ----------------------------------------------------------------------------- Pr
+@njit(nogil=True, cache=True, fastmath=True, inline="always")
+def l1_mean(a, b, inv):
+    """mean_j |a_j − b_j| with a float32 accumulator — the one reduction every Pr
+    kernel uses. Inlined (numba IR), so that each caller compiles the same
+    vectorised loop and all give the same value to the bit."""
+    s = np.float32(0.0)
+    for j in range(a.shape[0]):
+        s += abs(a[j] - b[j])
+    return s * inv
+
+
 @njit(nogil=True, cache=True, fastmath=True)
 def prototype_distance_kernel(w, x, active, out):
     """out[k] = mean_j |w[k, j] − x[j]| for the ``active`` first prototypes, with
     a float32 accumulator so that the inner loop vectorises (the engine's
     float64 version is ~10× slower on 32×32 views; |error| < 1e-5 here)."""
-    m = w.shape[1]
-    inv = np.float32(1.0 / m)
+    inv = np.float32(1.0 / w.shape[1])
     for k in range(active):
-        s = np.float32(0.0)
-        for j in range(m):
-            s += abs(w[k, j] - x[j])
-        out[k] = s * inv
+        out[k] = l1_mean(w[k], x, inv)
 
 
 @njit(nogil=True, cache=True)
@@ -93,12 +100,159 @@ def batch_distance_kernel(w, views, valid, active, out):
     n_views = views.shape[0]
     for k in range(active):
         for p in range(n_views):
+            if valid[p] > 0.0:
+                out[p, k] = l1_mean(w[k], views[p], inv)
+
+
+#: Blocks of the L1 lower bounds that prune the landmark scan
+#: (:func:`pruned_distance_kernel`), (rows, columns) of a (Y, X) local view: fine
+#: blocks of 4 × 2 pixels nested in coarse blocks of 8 × 4. Compact 2-D blocks
+#: bound the distance far better than runs of a row (on 32 × 32 log-polar views
+#: of the campus, the coarse bound alone rejects ~98 % of the landmarks that are
+#: not among the 4 nearest, against ~60 % for runs of 128 pixels).
+FINE_BLOCK = (4, 2)
+COARSE_BLOCK = (8, 4)
+#: The distance written for a landmark the pruned scan proved not to be among the
+#: ``keep`` nearest (its L_k is 0 after the soft competition either way). Finite:
+#: the kernels are compiled with fastmath, which assumes no infinities.
+PRUNED = np.float32(1e30)
+
+
+def block_partition(shape) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """The partition of a view's pixels into fine blocks nested in coarse blocks:
+    (fine block of each flat pixel (m,), coarse block of each fine block (n_f,),
+    n_f, n_c). A (Y, X) view uses the 2-D blocks above (edge blocks may be
+    smaller); any other shape, runs of 8 and 32 flat pixels. Any partition gives a
+    valid lower bound."""
+    shape = tuple(int(v) for v in shape)
+    if len(shape) == 2:
+        y, x = np.divmod(np.arange(shape[0] * shape[1]), shape[1])
+        fh, fw = FINE_BLOCK
+        ch, cw = COARSE_BLOCK
+        nfx = -(-shape[1] // fw)
+        fine = (y // fh) * nfx + x // fw
+        fy, fx = np.divmod(np.arange(int(fine.max()) + 1), nfx)
+        ncx = -(-shape[1] // cw)
+        coarse = (fy * fh // ch) * ncx + (fx * fw) // cw
+    else:
+        m = int(np.prod(shape))
+        fine = np.arange(m) // 8
+        coarse = np.arange(int(fine.max()) + 1) // 4
+    # renumber the coarse blocks densely (edge blocks)
+    _, coarse = np.unique(coarse, return_inverse=True)
+    return (fine.astype(np.int64), coarse.astype(np.int64).reshape(-1),
+            int(fine.max()) + 1, int(coarse.max()) + 1)
+
+
+@njit(nogil=True, cache=True)
+def block_sums_kernel(x, start, stop, fine_of, coarse_of, fine, coarse):
+    """Block sums of rows start…stop−1 of x (n, m): fine[k, b] = Σ_{j: fine_of[j] = b}
+    x[k, j], coarse[k, c] = Σ_{b: coarse_of[b] = c} fine[k, b]."""
+    m = x.shape[1]
+    nf = fine.shape[1]
+    nc = coarse.shape[1]
+    for k in range(start, stop):
+        for b in range(nf):
+            fine[k, b] = 0.0
+        for c in range(nc):
+            coarse[k, c] = 0.0
+        for j in range(m):
+            fine[k, fine_of[j]] += x[k, j]
+        for b in range(nf):
+            coarse[k, coarse_of[b]] += fine[k, b]
+
+
+@njit(nogil=True, cache=True)
+def _insert_top(top, keep, d):
+    """Insert d into the ascending top[:keep] (dropping the largest)."""
+    i = keep - 1
+    if not d < top[i]:
+        return
+    while i > 0 and top[i - 1] > d:
+        top[i] = top[i - 1]
+        i -= 1
+    top[i] = d
+
+
+@njit(nogil=True, cache=True, fastmath=True)
+def pruned_distance_kernel(w, wfine, wcoarse, views, vfine, vcoarse, valid, active, keep, lbc, top, seeds,
+                           out):
+    """out[p, k] = mean_j |w_kj − views_pj| (exactly the value of
+    :func:`prototype_distance_kernel`) for every learned landmark k < ``active``
+    that can be among the ``keep`` nearest of the valid view p; ``PRUNED`` (+∞) for
+    the others, which the soft competition of :func:`recognition_kernel` zeroes
+    anyway (their L_k is below the keep-th best or at 0).
+
+    Exact pruning by the triangle inequality on block sums: for any partition of
+    the elements into blocks B, Σ_B |Σ_{j∈B} w_j − Σ_{j∈B} x_j| ≤ Σ_j |w_j − x_j|, so
+    a block-sum lower bound above the keep-th smallest distance found so far
+    proves that k is not kept. The bound is seeded with the landmarks of the
+    smallest coarse bounds, then the prototypes are scanned in order (each row
+    read once for all the views), testing the coarse bound, then the fine one,
+    then computing the distance. A relative margin of 1e-4 keeps the float32
+    rounding of the sums from pruning a landmark at the edge.
+    ``lbc`` (P, ≥ active), ``top`` and ``seeds`` (P, ≥ keep; float32, int64) are scratch."""
+    m = w.shape[1]
+    inv = np.float32(1.0 / m)
+    n_views = views.shape[0]
+    nf = wfine.shape[1]
+    nc = wcoarse.shape[1]
+    if keep >= active:                        # every landmark is kept: all distances
+        for k in range(active):
+            for p in range(n_views):
+                if valid[p] > 0.0:
+                    out[p, k] = l1_mean(w[k], views[p], inv)
+        return
+    # pass 1: the coarse lower bounds of every (view, landmark)
+    for k in range(active):
+        for p in range(n_views):
             if valid[p] <= 0.0:
                 continue
             s = np.float32(0.0)
-            for j in range(m):
-                s += abs(w[k, j] - views[p, j])
-            out[p, k] = s * inv
+            for c in range(nc):
+                s += abs(wcoarse[k, c] - vcoarse[p, c])
+            lbc[p, k] = s * inv
+    # pass 2: seed each view's keep best with the landmarks of the smallest bounds
+    for p in range(n_views):
+        if valid[p] <= 0.0:
+            continue
+        for i in range(keep):
+            top[p, i] = PRUNED
+            seeds[p, i] = -1
+        for k in range(active):
+            out[p, k] = PRUNED
+            v = lbc[p, k]
+            if v < top[p, keep - 1]:          # insertion into the ascending seeds
+                i = keep - 1
+                while i > 0 and top[p, i - 1] > v:
+                    top[p, i] = top[p, i - 1]
+                    seeds[p, i] = seeds[p, i - 1]
+                    i -= 1
+                top[p, i] = v
+                seeds[p, i] = k
+        for i in range(keep):
+            top[p, i] = PRUNED
+        for i in range(keep):
+            k = seeds[p, i]
+            d = l1_mean(w[k], views[p], inv)
+            out[p, k] = d
+            _insert_top(top[p], keep, d)
+    # pass 3: the scan, pruned by the coarse then the fine bound
+    for k in range(active):
+        for p in range(n_views):
+            if valid[p] <= 0.0 or out[p, k] != PRUNED:
+                continue
+            lim = top[p, keep - 1] * np.float32(1.0001) + np.float32(1e-6)
+            if lbc[p, k] > lim:
+                continue
+            s = np.float32(0.0)
+            for b in range(nf):
+                s += abs(wfine[k, b] - vfine[p, b])
+            if s * inv > lim:
+                continue
+            d = l1_mean(w[k], views[p], inv)
+            out[p, k] = d
+            _insert_top(top[p], keep, d)
 
 
 def recognition_reference(prototypes: np.ndarray, view: np.ndarray, rt: float, keep: int) -> np.ndarray:
@@ -204,6 +358,44 @@ def prph_update_kernel(l, theta, phi, a, b, c, n, delta, m, q):
         if p > 0.0 and p >= m[j]:
             m[j] = p
             q[j] = delta
+
+
+@njit(nogil=True, cache=True)
+def prph_link_kernel(a, start, stop, head, nxt):
+    """Index the triplets start…stop−1 by their landmark: head[i] is the last
+    triplet of landmark i (−1: none), nxt[j] the previous one of the same landmark."""
+    for j in range(start, stop):
+        i = a[j]
+        nxt[j] = head[i]
+        head[i] = j
+
+
+@njit(nogil=True, cache=True)
+def prph_sparse_update_kernel(l, n_l, theta, phi, head, nxt, b, c, delta, m, q):
+    """:func:`prph_update_kernel` visiting only the triplets of the landmarks with
+    L_i ≠ 0 (i < n_l, the landmarks that have triplets): a triplet whose landmark is
+    silent has a null product and never wins the max, so the result is the same,
+    at the cost of the W interpretations kept by Pr instead of all the triplets."""
+    for i in range(n_l):
+        li = l[i]
+        if li == 0.0:
+            continue
+        j = head[i]
+        while j >= 0:
+            p = li * theta[b[j]] * phi[c[j]]
+            if p > 0.0 and p >= m[j]:
+                m[j] = p
+                q[j] = delta
+            j = nxt[j]
+
+
+@njit(nogil=True, cache=True)
+def prph_sparse_batch_kernel(ls, n_l, thetas, phis, mask, head, nxt, b, c, delta, m, q):
+    """The rows p of a panorama (mask[p] > 0) explored in order by
+    :func:`prph_sparse_update_kernel` (no learning)."""
+    for r in range(ls.shape[0]):
+        if mask[r] > 0.0:
+            prph_sparse_update_kernel(ls[r], n_l, thetas[r], phis[r], head, nxt, b, c, delta, m, q)
 
 
 def prph_reference(ls, thetas, phis, a, b, c, delta, m0=None, q0=None):

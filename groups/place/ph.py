@@ -61,7 +61,7 @@ class DirectionCells(Group):
         self._batch = shape is not None and int(np.prod(shape)) > 1
         p_n = int(np.prod(shape)) if self._batch else 1
         self._d = np.zeros(p_n, np.float64)
-        self._buf = np.zeros((p_n, n), np.float64)
+        self._rows = (p_n, n)
         rho = self.p.rho
         self._rho = -1.0 if rho is None or not math.isfinite(rho) else float(rho)
         if self._batch:
@@ -74,18 +74,22 @@ class DirectionCells(Group):
 
     def init(self):
         self.out["preferred"][:] = self._pref
+        # the output seen as (P, N) rows, written by the kernel in place (no copy per step)
+        self._out2d = self.out["out"].reshape(self._rows)
+        self._peak = self.out["peak"]
+        self._period = self._hi - self._lo
+        self._gaussian = self.p.diffusion == "gaussian"
+        self._has_valid = self.has_input("valid")
 
     def step(self):
-        out = self.out["out"]
-        if self.modulation("valid", 1.0) <= 0.0:
-            out[...] = 0.0
-            self.out["peak"][:] = -1
+        if self._has_valid and self.modulation("valid", 1.0) <= 0.0:
+            self._out2d[...] = 0.0
+            self._peak[:] = -1
             return
         self._d[:] = self.x("direction").reshape(-1)
         # also the neuron whose preferred direction is the nearest (the learned afferent, sect. 3)
-        ring_kernel(self._pref, self._d, self._hi - self._lo, self.p.wrap, self._rho,
-                    self.p.diffusion == "gaussian", self._buf, self.out["peak"])
-        out.reshape(self._buf.shape)[...] = self._buf
+        ring_kernel(self._pref, self._d, self._period, self.p.wrap, self._rho, self._gaussian,
+                    self._out2d, self._peak)
 
     @classmethod
     def example_inputs(cls, params, rng):

@@ -7,7 +7,43 @@ import numpy as np
 
 from neurosim import BuildError, Group, Input, Param, Port, register_group
 
-from .kernels import batch_distance_kernel, prototype_distance_kernel, recognition_kernel
+from .kernels import (batch_distance_kernel, block_partition, block_sums_kernel, prototype_distance_kernel,
+                      pruned_distance_kernel, recognition_kernel)
+
+
+class _PrunedScan:
+    """The state of the pruned landmark scan of Pr (both forms): the block sums
+    of the learned prototypes (synced lazily: a prototype is written once, at its
+    recruitment) and the scratch of :func:`pruned_distance_kernel`, allocated once."""
+
+    def __init__(self, view_shape, capacity: int, n_views: int):
+        self.fine_of, self.coarse_of, nf, nc = block_partition(view_shape)
+        self.wfine = np.zeros((capacity, nf), np.float32)
+        self.wcoarse = np.zeros((capacity, nc), np.float32)
+        self.vfine = np.zeros((n_views, nf), np.float32)
+        self.vcoarse = np.zeros((n_views, nc), np.float32)
+        self.lbc = np.zeros((n_views, capacity), np.float32)
+        self.top = np.zeros((n_views, 8), np.float32)
+        self.seeds = np.zeros((n_views, 8), np.int64)
+        self.synced = 0
+
+    def sync(self, w, active: int) -> None:
+        if active < self.synced:              # state reloaded: recompute all
+            self.synced = 0
+        if active > self.synced:
+            block_sums_kernel(w, self.synced, active, self.fine_of, self.coarse_of, self.wfine, self.wcoarse)
+            self.synced = active
+
+    def distances(self, w, views, valid, active: int, keep: int, out) -> None:
+        """out[p, k] = mean |w_k − views_p| for the landmarks that can be among the
+        ``keep`` nearest of view p, PRUNED for the others (exact: see the kernel)."""
+        self.sync(w, active)
+        if keep > self.top.shape[1]:
+            self.top = np.zeros((self.top.shape[0], max(keep, 2 * self.top.shape[1])), np.float32)
+            self.seeds = np.zeros(self.top.shape, np.int64)
+        block_sums_kernel(views, 0, views.shape[0], self.fine_of, self.coarse_of, self.vfine, self.vcoarse)
+        pruned_distance_kernel(w, self.wfine, self.wcoarse, views, self.vfine, self.vcoarse, valid, active, keep,
+                               self.lbc, self.top, self.seeds, out)
 
 
 @register_group("place.pr")
@@ -40,8 +76,14 @@ class LandmarkRecognition(Group):
     ``valid`` modulation (the focus group's ``point_valid``) silences the group
     when there is no point.
 
+    Only the W best L_k survive the competition, so the scan of the learned
+    landmarks is pruned exactly: block-sum lower bounds of mean|w − I| (triangle
+    inequality) reject the landmarks that cannot be among the W nearest before
+    their distance is computed (``kernels.pruned_distance_kernel``; the outputs
+    are the same to the bit as the full scan's, which ``pruning: false`` runs).
+
     Params: ``threshold`` RT; ``interpretations`` W₀; ``interpretation_ratio``
-    W/N_L; ``competition`` soft | wta; ``reuse``; ``novelty``.
+    W/N_L; ``competition`` soft | wta; ``reuse``; ``novelty``; ``pruning``.
     """
 
     params = {
@@ -56,6 +98,8 @@ class LandmarkRecognition(Group):
                        doc="while learning, a landmark with similarity ≥ reuse is reused instead of recruiting"),
         "novelty": Param(None, float, low=0, high=1, nullable=True,
                          doc="recruit without learn signal when the best similarity is below this (null: never)"),
+        "pruning": Param(True, bool, doc="skip, by exact lower bounds, the landmarks that cannot be among the "
+                                         "W kept (same outputs; false: scan them all)"),
     }
     roles = {
         "view": Input(required=True, topologies=("one_to_all",),
@@ -70,14 +114,26 @@ class LandmarkRecognition(Group):
                    "recruited": "a neuron was recruited", "count": "number N_L of learned landmarks"}
 
     def setup(self, inputs):
-        self._dist = np.zeros(self.n, np.float32)
+        self._dist = np.zeros((1, self.n), np.float32)
+        self._ones = np.ones(1, np.float32)
+        shape = inputs["view"][0].shape
+        self._view_shape = tuple(shape) if shape else (1,)
         return {"out": Port(self.shape), "winner": Port((1,), np.int64), "landmark": Port((1,), np.int64),
                 "recruited": Port((1,), np.bool_), "count": Port((1,), np.float32)}
 
     def init(self):
-        if self.inputs["view"][0].rule is None:
+        rule = self.inputs["view"][0].rule
+        if rule is None:
             raise BuildError(f"group '{self.name}': the `view` link needs `learning: one_shot` "
                              f"(and `weights: zeros`) to store the landmark prototypes")
+        # the bounds cache the prototypes' block sums: only for rules that write a row once
+        self._scan = (_PrunedScan(self._view_shape, self.n, 1)
+                      if rule.type_name == "one_shot" and self.p.pruning else None)
+
+    def set_state(self, state):
+        super().set_state(state)
+        if getattr(self, "_scan", None) is not None:
+            self._scan.synced = 0
 
     def n_keep(self) -> int:
         if self.p.competition == "wta":
@@ -99,15 +155,20 @@ class LandmarkRecognition(Group):
         link = self.inputs["view"][0]
         best_sim = -1.0
         best_k = -1
-        if self.active:
-            x = link.x.reshape(-1)
+        active = self.active
+        keep = self.n_keep()
+        dist = self._dist[0]
+        if active:
+            x = link.x.reshape(1, -1)
             if x.dtype != np.float32:
                 x = x.astype(np.float32)
-            prototype_distance_kernel(link.w, x, self.active, self._dist)
-            d = self._dist[:self.active]
-            best_k = int(np.argmin(d))
-            best_sim = 1.0 - float(d[best_k])
-        winner = recognition_kernel(self._dist, self.active, np.float32(p.threshold), self.n_keep(), out)
+            if self._scan is not None:
+                self._scan.distances(link.w, x, self._ones, active, keep, self._dist)
+            else:
+                prototype_distance_kernel(link.w, x[0], active, dist)
+            best_k = int(np.argmin(dist[:active]))
+            best_sim = 1.0 - float(dist[best_k])
+        winner = recognition_kernel(dist, active, np.float32(p.threshold), keep, out)
         learn = self.modulation("learn", 0.0) > 0.0
         novel = p.novelty is not None and best_sim < p.novelty
         if learn or novel:
@@ -152,8 +213,9 @@ class LandmarkRecognitionBatch(Group):
     does: while learning, view p sees the landmarks recruited for views < p. The
     distances of all the views to the landmarks of earlier panoramas are computed
     in one pass over the prototypes (numba), which reads each prototype once
-    instead of P times (the scan is memory bound); those to the landmarks
-    recruited within the panorama are added view by view. The prototypes are the
+    instead of P times, and pruned exactly as in ``place.pr`` (block-sum lower
+    bounds: only the landmarks that can be among a view's W best are compared);
+    those to the landmarks recruited within the panorama are added view by view. The prototypes are the
     group's own state (the pruned copy of the I→Pr weights), not a link's weights,
     since a dense link from a batch would be P times too wide.
 
@@ -180,6 +242,7 @@ class LandmarkRecognitionBatch(Group):
         cap = self.n
         self.capacity_ = cap
         self.prototypes = np.zeros((cap, d), np.float32)
+        self._scan = _PrunedScan(tuple(shape[1:]), cap, p) if self.p.pruning else None
         self._dist = np.zeros((p, cap), np.float32)
         self._views = np.zeros((p, d), np.float32)
         self._mask = np.ones(p, np.float32)
@@ -199,6 +262,11 @@ class LandmarkRecognitionBatch(Group):
 
     n_keep = LandmarkRecognition.n_keep
 
+    def set_state(self, state):
+        super().set_state(state)
+        if self._scan is not None:
+            self._scan.synced = 0
+
     def step(self):
         p = self.p
         o = self.out
@@ -213,11 +281,20 @@ class LandmarkRecognitionBatch(Group):
         rt = np.float32(p.threshold)
         # distances to the prototypes learned before this panorama: one pass for all views
         active0 = self.active
+        keep = self.n_keep()
         if active0:
-            batch_distance_kernel(self.prototypes, self._views, self._mask, active0, self._dist)
+            if self._scan is not None:
+                # the views recruiting in this panorama may raise W = ⌈(W/N_L)·N_L⌉: prune for the largest
+                scan_keep = keep
+                if (learn or p.novelty is not None) and p.competition != "wta":
+                    grown = active0 + int(np.count_nonzero(self._mask > 0))
+                    scan_keep = max(keep, p.interpretations, int(math.ceil(p.interpretation_ratio * grown)))
+                self._scan.distances(self.prototypes, self._views, self._mask, active0, scan_keep, self._dist)
+            else:
+                batch_distance_kernel(self.prototypes, self._views, self._mask, active0, self._dist)
         if not learn and p.novelty is None:
             for i in np.flatnonzero(self._mask > 0):
-                o["winner"][i] = recognition_kernel(self._dist[i], active0, rt, self.n_keep(), out[i])
+                o["winner"][i] = recognition_kernel(self._dist[i], active0, rt, keep, out[i])
         else:
             for i in np.flatnonzero(self._mask > 0):
                 self._view_in_order(i, learn, rt, active0)

@@ -5,9 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from neurosim import Group, Input, Param, Port, register_group
+from neurosim import Group, Input, Param, Port, SimulationError, register_group
 
-from .kernels import prph_update_kernel, stm_new_exploration
+from .kernels import (prph_link_kernel, prph_sparse_batch_kernel, prph_sparse_update_kernel,
+                      stm_new_exploration)
 
 _ROLES = {
     "landmarks": Input(required=True, ndim=(1, 2), dtype="float",
@@ -63,6 +64,11 @@ class WhatWhere(Group):
     directions, the focus ``valid`` as ``mask``), the rows are explored in order
     within one outer step — the same activities as one point per inner iteration.
 
+    The triplets are indexed by their landmark, and an update visits only those
+    of the landmarks with L ≠ 0 (the W interpretations Pr keeps): the others have
+    a null product, which never wins the max — the same m, at a cost that does not
+    grow with the number of triplets.
+
     T(t) is the first iteration of an outer step (the start of the exploration of a
     new panorama). H_0(m(t) − m(t − dt)) is read as "the current product wins the
     max and is > 0" (a re-activation by the current view), which sets Q_j = δ; at
@@ -89,12 +95,49 @@ class WhatWhere(Group):
         self.q = np.zeros(n, np.float32)
         self._last_step = np.int64(-1)
         self._ones = np.ones(1, np.float32)
+        shape = inputs["landmarks"][0].shape
+        n_pr = int(shape[-1]) if shape else 1
+        rows = int(shape[0]) if shape is not None and len(shape) == 2 else 1
+        self._ones_rows = np.ones((rows, 1), np.float32)
+        # the triplets indexed by landmark (derived from a; rebuilt after set_state)
+        self._head = np.full(n_pr, -1, np.int64)
+        self._next = np.full(n, -1, np.int64)
+        self._linked = 0
+        self._n_l = 0                          # 1 + the largest landmark with a triplet
         return {"out": Port(self.shape), "count": Port((1,), np.float32), "learned": Port((1,), np.int64)}
 
-    def _find(self, a, b, c) -> int:
+    def set_state(self, state):
+        super().set_state(state)
+        self._linked = 0
+
+    def _link(self):
+        """Index the triplets learned since the last call by their landmark."""
         n = self.active
-        hit = np.flatnonzero((self.a[:n] == a) & (self.b[:n] == b) & (self.c[:n] == c))
-        return int(hit[0]) if hit.size else -1
+        if n < self._linked or self._linked == 0:
+            self._head[:] = -1
+            self._linked = 0
+            self._n_l = 0
+        if n > self._linked:
+            a = self.a[self._linked:n]
+            if a.min() < 0 or a.max() >= self._head.size:
+                raise SimulationError(f"group '{self.name}': triplet landmark index out of range "
+                                      f"0…{self._head.size - 1}")
+            prph_link_kernel(self.a, self._linked, n, self._head, self._next)
+            self._n_l = max(self._n_l, int(a.max()) + 1)
+            self._linked = n
+
+    def _find(self, a, b, c) -> int:
+        """The (lowest) neuron coding the triplet (a, b, c), −1 if none."""
+        self._link()
+        if a >= self._head.size:
+            return -1
+        hit = -1
+        j = int(self._head[a])
+        while j >= 0:
+            if self.b[j] == b and self.c[j] == c and (hit < 0 or j < hit):
+                hit = j
+            j = int(self._next[j])
+        return hit
 
     def step(self):
         delta = self.p.stm
@@ -109,9 +152,15 @@ class WhatWhere(Group):
         if l.ndim == 2:
             # batch: the focus points of the panorama in order, as the inner scale
             mask = self.x("mask").reshape(-1) if self.has_input("mask") else None
-            for i in range(l.shape[0]):
-                if mask is None or mask[i] > 0:
-                    self._explore(l[i], th[i], None if ph is None else ph[i], learn)
+            if not learn:
+                self._link()
+                prph_sparse_batch_kernel(l, self._n_l, th, self._ones_rows if ph is None else ph,
+                                         self._ones_rows[:, 0] if mask is None else mask, self._head, self._next,
+                                         self.b, self.c, np.float32(delta), self.m, self.q)
+            else:
+                for i in range(l.shape[0]):
+                    if mask is None or mask[i] > 0:
+                        self._explore(l[i], th[i], None if ph is None else ph[i], learn)
         elif self.modulation("valid", 1.0) > 0.0:
             self._explore(l.reshape(-1), th.reshape(-1), None if ph is None else ph.reshape(-1), learn)
         self.out["out"].reshape(-1)[:] = self.m
@@ -120,8 +169,9 @@ class WhatWhere(Group):
     def _explore(self, l, th, ph, learn):
         """One focus point: the max update of every learned triplet, then learning."""
         delta = self.p.stm
-        prph_update_kernel(l, th, ph if ph is not None else self._ones, self.a, self.b, self.c,
-                           self.active, np.float32(delta), self.m, self.q)
+        self._link()
+        prph_sparse_update_kernel(l, self._n_l, th, ph if ph is not None else self._ones, self._head, self._next,
+                                  self.b, self.c, np.float32(delta), self.m, self.q)
         if learn and l.size and l.max() > 0.0:
             a, b, c = _triplet_of(l, th, ph)
             j = self._find(a, b, c)

@@ -207,3 +207,46 @@ def test_learn_signal_steps_period_and_novelty():
         h.step()
         outs.append(int(h.out["out"][0]))
     assert outs == [0, 1, 1, 0, 0, 0, 1, 0, 0, 0, 0, 1]
+
+
+@pytest.mark.parametrize("params", [{"competition": "soft"}, {"competition": "wta"},
+                                    {"interpretation_ratio": 0.05, "novelty": 0.9}])
+def test_pr_pruned_scan_gives_the_outputs_of_the_full_scan(params):
+    """place.pr and place.pr_batch with the exact pruning (default) and with the
+    full scan (pruning: false): the same outputs to the bit, learning included."""
+    rng = np.random.default_rng(4)
+    base = rng.random((6, 16, 16)).astype(np.float32)
+    views = np.clip(base[rng.integers(0, 6, (30, 8))] + 0.1 * rng.standard_normal((30, 8, 16, 16)),
+                    0, 1).astype(np.float32)
+    outs = {}
+    for pruning in (True, False):
+        view = np.zeros((16, 16), np.float32)
+        learn = np.zeros(1, np.float32)
+        inner = drive("place.pr", dict(params, threshold=0.6, pruning=pruning), {"view": [view], "learn": [learn]},
+                      size=200, links={"view": ONE_SHOT, "learn": MOD})
+        batch_views = np.zeros((8, 16, 16), np.float32)
+        mask = np.ones(8, np.float32)
+        blearn = np.zeros(1, np.float32)
+        batch = drive("place.pr_batch", dict(params, threshold=0.6, pruning=pruning),
+                      {"views": [batch_views], "mask": [mask], "learn": [blearn]}, size=200,
+                      links={"learn": MOD})
+        rec_i, rec_b = [], []
+        for t, pano in enumerate(views):
+            learn[0] = blearn[0] = 1.0 if t % 5 == 0 else 0.0
+            mask[:] = 1.0
+            mask[t % 8] = 0.0
+            for i, v in enumerate(pano):
+                if mask[i] > 0:
+                    view[...] = v
+                    inner.step()
+                    rec_i.append((inner.out["out"].copy(), int(inner.out["winner"][0]), int(inner.out["landmark"][0])))
+            batch_views[...] = pano
+            batch.step()
+            rec_b.append((batch.out["out"].copy(), batch.out["winner"].copy(), batch.out["landmark"].copy()))
+        outs[pruning] = (rec_i, rec_b, inner.group.active, batch.group.active)
+    (ri1, rb1, ai1, ab1), (ri0, rb0, ai0, ab0) = outs[True], outs[False]
+    assert ai1 == ai0 and ab1 == ab0 and ai1 > 10
+    for (o1, w1, l1), (o0, w0, l0) in zip(ri1, ri0):
+        assert w1 == w0 and l1 == l0 and np.array_equal(o1, o0)
+    for (o1, w1, l1), (o0, w0, l0) in zip(rb1, rb0):
+        assert np.array_equal(w1, w0) and np.array_equal(l1, l0) and np.array_equal(o1, o0)

@@ -150,3 +150,99 @@ def test_ring_kernel_matches_numpy(rho, diff, wrap):
         if wrap:
             delta = np.minimum(delta % (hi - lo), (hi - lo) - delta % (hi - lo))
         assert peak[p] == int(np.argmin(delta))
+
+
+def _clustered_views(rng, n_protos, n_views, shape=(32, 32)):
+    """Landmark prototypes as noisy copies of a few smooth base views (the same
+    objects seen from nearby places), with exact duplicates (ties), and views near them."""
+    m = shape[0] * shape[1]
+    base = rng.random((12,) + shape).astype(np.float32)
+    base = (base + np.roll(base, 1, 1) + np.roll(base, 1, 2)) / 3          # some spatial structure
+    base = base.reshape(12, m)
+    pick = rng.integers(0, 12, n_protos)
+    protos = np.clip(base[pick] + 0.08 * rng.standard_normal((n_protos, m)), 0, 1).astype(np.float32)
+    protos[n_protos // 2] = protos[3]                                        # duplicates: equal distances
+    protos[n_protos - 1] = protos[3]
+    views = np.clip(base[rng.integers(0, 12, n_views)] + 0.08 * rng.standard_normal((n_views, m)),
+                    0, 1).astype(np.float32)
+    views[0] = protos[3]                                                     # a perfectly recognised view
+    return protos, views
+
+
+def test_block_partition_lower_bounds_the_distance():
+    rng = np.random.default_rng(7)
+    for shape in ((32, 32), (16, 16), (30, 31), (100,)):
+        fine_of, coarse_of, nf, nc = K.block_partition(shape)
+        m = int(np.prod(shape))
+        assert fine_of.shape == (m,) and fine_of.max() == nf - 1 and coarse_of.max() == nc - 1
+        x = rng.random((40, m), dtype=np.float32)
+        fine = np.zeros((40, nf), np.float32)
+        coarse = np.zeros((40, nc), np.float32)
+        K.block_sums_kernel(x, 0, 40, fine_of, coarse_of, fine, coarse)
+        np.testing.assert_allclose(fine[5], np.bincount(fine_of, x[5].astype(np.float64)), rtol=1e-5)
+        np.testing.assert_allclose(coarse.sum(1), x.sum(1), rtol=1e-5)
+        d = np.abs(x[:, None] - x[None]).sum(-1)
+        lb_f = np.abs(fine[:, None] - fine[None]).sum(-1)
+        lb_c = np.abs(coarse[:, None] - coarse[None]).sum(-1)
+        assert np.all(lb_c <= lb_f + 1e-3) and np.all(lb_f <= d + 1e-3)
+        assert lb_f.mean() > 0.01 * d.mean()
+
+
+@pytest.mark.parametrize("keep", [1, 2, 4, 16, 500])
+def test_pruned_distances_give_the_full_scan_to_the_bit(keep):
+    rng = np.random.default_rng(keep)
+    n, p = 400, 20
+    protos, views = _clustered_views(rng, n, p)
+    valid = np.ones(p, np.float32)
+    valid[[5, 11]] = 0.0
+    full = np.zeros((p, n), np.float32)
+    K.batch_distance_kernel(protos, views, valid, n, full)
+    fine_of, coarse_of, nf, nc = K.block_partition((32, 32))
+    wf, wc = np.zeros((n, nf), np.float32), np.zeros((n, nc), np.float32)
+    vf, vc = np.zeros((p, nf), np.float32), np.zeros((p, nc), np.float32)
+    K.block_sums_kernel(protos, 0, n, fine_of, coarse_of, wf, wc)
+    K.block_sums_kernel(views, 0, p, fine_of, coarse_of, vf, vc)
+    out = np.zeros((p, n), np.float32)
+    K.pruned_distance_kernel(protos, wf, wc, views, vf, vc, valid, n, keep, np.zeros((p, n), np.float32),
+                             np.zeros((p, keep), np.float32), np.zeros((p, keep), np.int64), out)
+    computed = 0
+    for i in np.flatnonzero(valid):
+        done = out[i] != K.PRUNED
+        computed += done.mean()
+        np.testing.assert_array_equal(out[i][done], full[i][done])      # the same float32 values
+        assert np.all(full[i][~done] > np.sort(full[i])[min(keep, n) - 1])  # pruned: never among the keep best
+        a, b = np.zeros(n, np.float32), np.zeros(n, np.float32)
+        wa = K.recognition_kernel(full[i], n, np.float32(0.7), keep, a)
+        wb = K.recognition_kernel(out[i], n, np.float32(0.7), keep, b)
+        assert wa == wb and np.array_equal(a, b)
+        assert int(np.argmin(out[i])) == int(np.argmin(full[i]))
+    frac = computed / np.count_nonzero(valid)
+    if keep >= n:
+        assert frac == 1.0
+    elif keep <= 4:
+        assert frac < 0.5, frac                                           # it does prune
+
+
+def test_sparse_prph_update_equals_the_dense_one():
+    rng = np.random.default_rng(11)
+    n, n_l, n_t, n_p = 300, 50, 90, 15
+    a, b, c = rng.integers(0, n_l, n), rng.integers(0, n_t, n), rng.integers(0, n_p, n)
+    head, nxt = np.full(n_l + 5, -1, np.int64), np.full(n, -1, np.int64)
+    K.prph_link_kernel(a, 0, 200, head, nxt)                       # in two batches, as recruited
+    K.prph_link_kernel(a, 200, n, head, nxt)
+    for delta in (0, 4):
+        m1 = np.zeros(n, np.float32)
+        q1 = np.zeros(n, np.float32)
+        m2, q2 = m1.copy(), q1.copy()
+        for it in range(30):
+            if it % 6 == 0:
+                K.stm_new_exploration(m1, q1, n, delta)
+                K.stm_new_exploration(m2, q2, n, delta)
+            l = (rng.random(n_l + 5) * (rng.random(n_l + 5) < 0.1)).astype(np.float32)
+            th = rng.random(n_t).astype(np.float32)
+            ph = rng.random(n_p).astype(np.float32)
+            K.prph_update_kernel(l, th, ph, a, b, c, n, np.float32(delta), m1, q1)
+            K.prph_sparse_update_kernel(l, int(a.max()) + 1, th, ph, head, nxt, b, c, np.float32(delta), m2, q2)
+            np.testing.assert_array_equal(m1, m2)
+            np.testing.assert_array_equal(q1, q2)
+        assert m1.max() > 0

@@ -57,7 +57,7 @@ def test_outdoor_fields_wider_and_stm_stabilises(room_fields):
 
 
 def test_rho_l_keeps_fields_under_occlusion():
-    import lpmp_occlusion as O
+    import place_fields as O
     ratio = {}
     for rho in (1.0, 0.25):
         r = C.run_sweep("campus", "fig12", overrides={"rho_l": rho}, step=0.3, progress=False,
@@ -113,7 +113,7 @@ def test_inner_scale_exploration_equals_batch_computation():
 
 
 def test_homing_reaches_the_goal_in_closed_loop():
-    import lpmp_homing as H
+    import homing as H
     from groups.io.world.description import load_world
     args = SimpleNamespace(readout="winner", seed=0,
                            tab={"width": 750, "height": 120, "dog_sigma1": 1.0, "dog_sigma2": 2.0,

@@ -8,7 +8,7 @@ winning place cell's action (or the population vector, ``--readout``) drives
 the robot in closed loop (io.robot action mode). Repeated with a third of the
 room's landmarks moved after learning. Writes results.json and fig14.png.
 
-    python scripts/lpmp_homing.py [--out DIR] [--quick] [--readout winner|population]
+    python scripts/homing.py [--out DIR] [--quick] [--readout winner|population]
 """
 from __future__ import annotations
 
@@ -143,7 +143,7 @@ def home(args, snap, world_arg, start_list, steps, desc):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default=None, help="output folder (default results/lpmp_homing/)")
+    ap.add_argument("--out", default=None, help="output folder (default results/homing/)")
     ap.add_argument("--quick", action="store_true", help="5 starts, 750×120 panoramas, shorter trials")
     ap.add_argument("--readout", choices=("winner", "population"), default="winner")
     ap.add_argument("--starts", type=int, default=20)
