@@ -11,7 +11,9 @@ and the template-activity / experience-map figures) on real and synthetic data.
   matched template was created within ±2 frames of the same frame number in
   summer, FP otherwise; a winter frame without a match is a FN (every winter
   frame has its summer place). Relocalisation time: winter frames until the
-  current experience is a summer experience within ±2 frames.
+  current experience is a summer experience within ±2 frames. Also the
+  threshold-free ``place_recognition`` recall@1 (each winter frame's nearest
+  summer frame by the view cells' d, a hit within ±2 frames).
 - world-night: the campus loop driven three times in the synthetic world with
   dim, fluctuating light and shot/read noise; laps 2–3 are scored with the
   exact poses (TP: the matched template was created within ``radius`` m).
@@ -141,6 +143,34 @@ def sweep_view_cells(views: dict, frames: dict, params: dict, thresholds, tol: i
         rows.append({"threshold": float(thr), **m, "templates_summer": int(new[:n_s].sum()),
                      "templates_winter": int(new[n_s:].sum())})
     return rows
+
+
+def recall_at_1(summer, winter, f_summer, f_winter, tol: int, shift: int, step: int = 1) -> dict:
+    """Threshold-free place recognition on the recorded templates: each winter frame's
+    nearest summer frame (every summer frame's template, not only the stored ones) by
+    d of eqs. 9–10 (the view cells' brute-force kernel); a hit when it is within ±tol
+    frame numbers. Separates the template's discriminability from the threshold and
+    from template creation."""
+    from groups.ratslam.view_cells import NOT_COMPARED, match_kernel, shifted_views
+    S = np.asarray(summer, np.float32)
+    if S.ndim == 2:
+        S = S[:, None, :]
+    n, ny, nx = S.shape
+    T = np.ascontiguousarray(S.transpose(0, 2, 1)).reshape(n, -1)
+    n_off = (2 * shift) // step + 1
+    V = np.zeros((1, ny * (nx - 2 * shift)), np.float32)
+    d = np.full(n, NOT_COMPARED, np.float32)
+    cand = np.zeros(n + 4, np.int64)
+    hits = []
+    for k, w in enumerate(np.asarray(winter, np.float32)):
+        w = np.ascontiguousarray(w.reshape(ny, nx))
+        shifted_views(w, shift, step, False, V)
+        b, _, _ = match_kernel(T, np.zeros(n, np.float32), n, V, n_off, ny * step, V.shape[1], 0.0, False, 0.0,
+                               cand, d)
+        hits.append(abs(int(f_summer[b]) - int(f_winter[k])) <= tol)
+    hits = np.array(hits, bool)
+    return {"recall_at_1": float(hits.mean()) if len(hits) else 0.0, "frames": int(len(hits)),
+            "chance": float(min(1.0, (2 * tol / max(1, np.median(np.diff(np.sort(f_summer)))) + 1) / max(1, n)))}
 
 
 def compare_sweeps(sweeps: dict) -> dict:
@@ -276,6 +306,8 @@ def eval_nordland(out: Path, quick: bool) -> dict:
                                         {"summer": s["camera.frame"], "winter": w["camera.frame"]},
                                         params, SWEEP, tol)
         sweep_s = time.perf_counter() - t_sw
+        r_at_1 = recall_at_1(s["template.out"], w["template.out"], s["camera.frame"], w["camera.frame"], tol,
+                             int(vp.shift), int(vp.step))
         own = [r for r in sweeps[name] if abs(r["threshold"] - vp.threshold) < 1e-12]
         sweep_consistent = bool(own) and all(own[0][k] == scored[k] for k in ("tp", "fp", "fn"))
         summer_matches = int(np.sum(~s["view.new"].astype(bool)))
@@ -298,6 +330,7 @@ def eval_nordland(out: Path, quick: bool) -> dict:
         m = net.groups["map"].map()
         results[name] = {
             "metrics": scored, "winter_fp_to_winter_templates": fp_winter,
+            "place_recognition": r_at_1,
             "threshold": float(vp.threshold), "sweep_reproduces_run": sweep_consistent, "sweep_s": sweep_s,
             "summer_matches": summer_matches, "summer_matches_within_2_frames": int(summer_true),
             "templates": int(net.groups["view"].out["count"][0]),

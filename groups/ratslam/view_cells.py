@@ -14,9 +14,13 @@ RatSLAM back end can be run on a dataset without images.
 from __future__ import annotations
 
 import math
+import platform
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from neurosim import BuildError, Group, Input, Param, Port, register_group
 
@@ -56,9 +60,10 @@ def shifted_views(view, shift, step, panoramic, V):
 
 
 @njit(nogil=True, cache=True, fastmath=True)
-def match_kernel(T, means, n, V, n_off, t_step, count, view_mean, prefilter, prefilter_threshold, cand, d_out):
-    """Eq. 9 over every stored template k < n (rows of the 2-D template array
-    ``T`` (capacity, ny·nx), column-major) and every column shift q < n_off, eq. 10:
+def exact_kernel(T, cand, nc, V, n_off, t_step, count, d_out):
+    """Eqs. 9–10 in float32 over the candidate templates ``cand[:nc]`` (in
+    template order; ``cand`` holds at least ⌈nc/4⌉·4 entries, the tail is
+    overwritten with padding):
 
         d(k, q) = (1/count) Σ_{i < count} |V[q·u, i] − T[k, q·t_step + i]|,   d(k) = min_q d(k, q)
 
@@ -66,26 +71,18 @@ def match_kernel(T, means, n, V, n_off, t_step, count, view_mean, prefilter, pre
     (panoramic, t_step = 0), else u = 0 and t_step = ny·step: the template run
     moves with the shift). The sum over i is contiguous float32 (SIMD); four
     templates share each load of V (templates are taken four at a time, the
-    last block padded, so identical templates get identical sums). Every term
-    is the one of the plain per-column comparison, only summed in another
-    order (d agrees to float32 rounding; a shift tie may fall either way). No
-    early exit on a partial sum, so that every d(k) stays exact
-    (``differences``). ``d_out[k]`` = d(k), NOT_COMPARED for a template the
-    mean prefilter rejects (|mean_k − mean| > prefilter_threshold); ``cand`` is
-    an int64 work array (capacity + 4,). Ties go to the lowest shift, then the
-    lowest template. Returns (b, d(b), q*), b = −1 when nothing was compared."""
+    last block padded, so identical templates get identical sums, and d(k) does
+    not depend on which other templates are compared with it). Every term is
+    the one of the plain per-column comparison, only summed in another order
+    (d agrees to float32 rounding; a shift tie may fall either way).
+    ``d_out[k]`` = d(k) for the candidates. Ties go to the lowest shift, then
+    the lowest template. Returns (b, d(b), q*), b = −1 when nc = 0."""
+    if nc == 0:
+        return -1, 1e300, 0
     L = count
     per_shift = V.shape[0] > 1
     inv = 1.0 / count
     big = np.float32(3.4e38)
-    # candidates (the mean prefilter), in template order
-    nc = 0
-    for k in range(n):
-        if prefilter and abs(means[k] - view_mean) > prefilter_threshold:
-            d_out[k] = NOT_COMPARED
-        else:
-            cand[nc] = k
-            nc += 1
     # pad the list to whole blocks of four with the last candidate (its results are
     # dropped), so that every template is summed by the same code, in the same order
     nb = (nc + 3) // 4 * 4
@@ -146,6 +143,214 @@ def match_kernel(T, means, n, V, n_off, t_step, count, view_mean, prefilter, pre
                 best_k = kk
                 best_q = qk
     return best_k, best_d, best_q
+
+
+@njit(nogil=True, cache=True)
+def _prefilter(means, n, view_mean, prefilter, prefilter_threshold, cand, d_out):
+    """The candidates of the mean prefilter, in template order: k with
+    |mean_k − mean| ≤ prefilter_threshold (all k < n when ``prefilter`` is off);
+    the others get d_out[k] = NOT_COMPARED. Returns their number."""
+    nc = 0
+    for k in range(n):
+        if prefilter and abs(means[k] - view_mean) > prefilter_threshold:
+            d_out[k] = NOT_COMPARED
+        else:
+            cand[nc] = k
+            nc += 1
+    return nc
+
+
+@njit(nogil=True, cache=True)
+def match_kernel(T, means, n, V, n_off, t_step, count, view_mean, prefilter, prefilter_threshold, cand, d_out):
+    """Brute force: eqs. 9–10 (:func:`exact_kernel`) over every stored template
+    k < n (rows of the 2-D template array ``T`` (capacity, ny·nx), column-major)
+    that passes the mean prefilter (|mean_k − mean| ≤ prefilter_threshold when
+    ``prefilter``). No early exit, no pruning: every compared d(k) is exact
+    (``differences``); rejected templates report NOT_COMPARED. ``cand`` is an
+    int64 work array (capacity + 4,). Returns (b, d(b), q*), b = −1 when nothing
+    was compared."""
+    nc = _prefilter(means, n, view_mean, prefilter, prefilter_threshold, cand, d_out)
+    return exact_kernel(T, cand, nc, V, n_off, t_step, count, d_out)
+
+
+# ------------------------------------------------- exact pruning (uint8 bound)
+#: quantisation of the lower bound: p̂ = clip(round(p·Q), 0, Q) / Q stored as uint8
+QUANT = 255.0
+#: bytes per SIMD chunk of the quantised sums (one SSE2 psadbw)
+_CHUNK = 16
+_X86 = platform.machine().lower() in ("x86_64", "amd64", "i686", "x86")
+
+
+def quant_stride(n_pixels: int) -> int:
+    """Row stride (bytes) of the quantised arrays: the pixels plus a readable pad
+    of at least one SIMD chunk (the masked tail chunk may read past the run)."""
+    return (n_pixels + 2 * _CHUNK - 1) // _CHUNK * _CHUNK
+
+
+@intrinsic
+def _sad4_simd(typingctx, v, vo, t, k0, k1, k2, k3, to, n):
+    """(Σ_{i<n} |v[vo+i] − t[k_j, to+i]|)_{j<4} over uint8 (v 1-D, t 2-D, both C
+    contiguous and readable up to one chunk past the run): SSE2 ``psadbw`` on
+    16-byte chunks, four templates per load of v, the last chunk masked."""
+    sig = types.UniTuple(types.int64, 4)(v, vo, t, k0, k1, k2, k3, to, n)
+
+    def codegen(context, builder, signature, args):
+        va, vo_, ta, r0, r1, r2, r3, to_, n_ = args
+        i8, i32, i64 = ir.IntType(8), ir.IntType(32), ir.IntType(64)
+        vt = ir.VectorType(i8, _CHUNK)
+        acc_t = ir.VectorType(i64, _CHUNK // 8)
+        varr = cgutils.create_struct_proxy(signature.args[0])(context, builder, value=va)
+        tarr = cgutils.create_struct_proxy(signature.args[2])(context, builder, value=ta)
+        stride = cgutils.unpack_tuple(builder, tarr.strides, 2)[0]
+        pv = builder.gep(varr.data, [vo_])
+        pt = [builder.gep(tarr.data, [builder.add(builder.mul(r, stride), to_)]) for r in (r0, r1, r2, r3)]
+        psad = builder.module.declare_intrinsic("llvm.x86.sse2.psad.bw", (), ir.FunctionType(acc_t, [vt, vt]))
+        zero = ir.Constant(acc_t, [0] * (_CHUNK // 8))
+        accs = [cgutils.alloca_once_value(builder, zero) for _ in range(4)]
+        nch = builder.udiv(n_, ir.Constant(i64, _CHUNK))
+
+        def load(p, off):
+            return builder.load(builder.bitcast(builder.gep(p, [off]), vt.as_pointer()), align=1)
+
+        with cgutils.for_range(builder, nch) as loop:
+            off = builder.mul(loop.index, ir.Constant(i64, _CHUNK))
+            x = load(pv, off)
+            for a, p in zip(accs, pt):
+                builder.store(builder.add(builder.load(a), builder.call(psad, [x, load(p, off)])), a)
+        # the tail: a chunk with the bytes past n masked to zero on both sides
+        off = builder.mul(nch, ir.Constant(i64, _CHUNK))
+        rem = builder.trunc(builder.sub(n_, off), i8)
+        lanes = ir.Constant(vt, list(range(_CHUNK)))
+        splat = builder.insert_element(ir.Constant(vt, ir.Undefined), rem, ir.Constant(i32, 0))
+        splat = builder.shuffle_vector(splat, ir.Constant(vt, ir.Undefined), ir.Constant(ir.VectorType(i32, _CHUNK),
+                                                                                        [0] * _CHUNK))
+        mask = builder.sext(builder.icmp_unsigned("<", lanes, splat), vt)
+        x = builder.and_(load(pv, off), mask)
+        sums = []
+        for a, p in zip(accs, pt):
+            s = builder.add(builder.load(a), builder.call(psad, [x, builder.and_(load(p, off), mask)]))
+            tot = builder.extract_element(s, ir.Constant(i32, 0))
+            for j in range(1, _CHUNK // 8):
+                tot = builder.add(tot, builder.extract_element(s, ir.Constant(i32, j)))
+            sums.append(tot)
+        return context.make_tuple(builder, signature.return_type, sums)
+    return sig, codegen
+
+
+@njit(nogil=True, cache=True)
+def _sad4_plain(v, vo, t, k0, k1, k2, k3, to, n):
+    """:func:`_sad4_simd` in plain numba (machines without SSE2)."""
+    a0 = 0
+    a1 = 0
+    a2 = 0
+    a3 = 0
+    for i in range(n):
+        x = np.int64(v[vo + i])
+        a0 += abs(x - np.int64(t[k0, to + i]))
+        a1 += abs(x - np.int64(t[k1, to + i]))
+        a2 += abs(x - np.int64(t[k2, to + i]))
+        a3 += abs(x - np.int64(t[k3, to + i]))
+    return a0, a1, a2, a3
+
+
+_sad4 = _sad4_simd if _X86 else _sad4_plain
+
+
+@njit(nogil=True, cache=True)
+def quantise_rows(X, Xq, err):
+    """Xq[k, i] = clip(round(Q·X[k, i]), 0, Q) (uint8) and err[k] = Σ_i |X[k, i] − Xq[k, i]/Q|
+    (float64, rounded up by a relative 1e-12), for the rows of X (m, P); Xq (m, ≥P)."""
+    m, P = X.shape
+    for k in range(m):
+        e = 0.0
+        for i in range(P):
+            x = np.float64(X[k, i])
+            u = min(max(math.floor(x * QUANT + 0.5), 0.0), QUANT)
+            Xq[k, i] = np.uint8(u)
+            e += abs(x - u / QUANT)
+        err[k] = e * (1.0 + 1e-12)
+
+
+@njit(nogil=True, cache=True)
+def bound_kernel(Tq, t_err, cand, nc, Vq, v_stride, v_err, n_off, t_step, count, sq):
+    """The quantised lower bound of every candidate's summed difference: with
+    p̂ = clip(round(Q·p), 0, Q)/Q, |v − t| ≥ |v̂ − t̂| − |v − v̂| − |t − t̂| per pixel, so
+
+        D(k) = min_q Σ_i |v_i − t_{k,q,i}| ≥ min_q S(k, q)/Q − E_v − E_t(k) = LB(k),
+        D(k) ≤ min_q S(k, q)/Q + E_v + E_t(k) = UB(k),
+
+    S(k, q) the integer sum of |v̂ − t̂| (uint8 SIMD), E_v the view's rounding
+    error over the compared pixels, E_t(k) the template's over all its pixels
+    (≥ over any window). ``sq[g]`` = min_q S(cand[g], q). Returns min_k UB(k)."""
+    nb = (nc + 3) // 4 * 4
+    for g in range(nc, nb):
+        cand[g] = cand[nc - 1]
+    per_shift = v_stride > 0
+    ub = 1e300
+    for g in range(0, nb, 4):
+        k0 = cand[g]
+        k1 = cand[g + 1]
+        k2 = cand[g + 2]
+        k3 = cand[g + 3]
+        m0 = 1 << 62
+        m1 = 1 << 62
+        m2 = 1 << 62
+        m3 = 1 << 62
+        for q in range(n_off):
+            a0, a1, a2, a3 = _sad4(Vq, q * v_stride if per_shift else 0, Tq, k0, k1, k2, k3, q * t_step, count)
+            m0 = min(m0, a0)
+            m1 = min(m1, a1)
+            m2 = min(m2, a2)
+            m3 = min(m3, a3)
+        sq[g] = m0
+        sq[g + 1] = m1
+        sq[g + 2] = m2
+        sq[g + 3] = m3
+        for j, (kk, mk) in enumerate(((k0, m0), (k1, m1), (k2, m2), (k3, m3))):
+            if g + j < nc:
+                ub = min(ub, mk / QUANT + v_err + t_err[kk])
+    return ub
+
+
+@njit(nogil=True, cache=True)
+def match_pruned(T, Tq, t_err, means, n, V, Vq, v_stride, v_err, n_off, t_step, count, view_mean, prefilter,
+                 prefilter_threshold, cand, sq, d_out):
+    """Exact pruning: the best match of :func:`match_kernel`, bit for bit, from
+    fewer float comparisons. The mean prefilter first, then the quantised bound
+    (:func:`bound_kernel`) of every candidate; a candidate whose LB(k) exceeds
+
+        τ = min_k UB(k) · (1 + count·2⁻²⁰) + 10⁻⁶·count
+
+    is pruned (its float d(k) is certainly larger than the float d of the one
+    that reaches min UB: the float32 sums are within count·2⁻²³ relative of the
+    exact ones, τ leaves eight times that), the rest go through
+    :func:`exact_kernel` in template order — the same code, so the same d(k),
+    the same ties and the same (b, d(b), q*). Pruned templates report
+    NOT_COMPARED in ``d_out``. ``sq`` is an int64 work array (capacity + 4,).
+    Returns (b, d(b), q*, templates compared in float)."""
+    nc = _prefilter(means, n, view_mean, prefilter, prefilter_threshold, cand, d_out)
+    if nc == 0:
+        return -1, 1e300, 0, 0
+    ub = bound_kernel(Tq, t_err, cand, nc, Vq, v_stride, v_err, n_off, t_step, count, sq)
+    nk = prune_select(cand, nc, sq, t_err, v_err, ub, count, d_out)
+    b, db, q = exact_kernel(T, cand, nk, V, n_off, t_step, count, d_out)
+    return b, db, q, nk
+
+
+@njit(nogil=True, cache=True)
+def prune_select(cand, nc, sq, t_err, v_err, ub, count, d_out):
+    """Keep (in place, in template order) the candidates whose LB(k) ≤ τ (see
+    :func:`match_pruned`); the others get d_out[k] = NOT_COMPARED. Returns how many are kept."""
+    tau = ub * (1.0 + count * 2.0 ** -20) + 1e-6 * count
+    nk = 0
+    for g in range(nc):
+        k = cand[g]
+        if sq[g] / QUANT - v_err - t_err[k] <= tau:
+            cand[nk] = k                  # nk ≤ g: in place, still in template order
+            nk += 1
+        else:
+            d_out[k] = NOT_COMPARED
+    return nk
 
 
 def match_reference(T, view, shift, step=1, panoramic=False, means=None, prefilter_threshold=None):
@@ -224,11 +429,32 @@ class ViewCells(Group):
     preallocated 2-D array) is compared with them over contiguous float32
     (SIMD) sums.
 
+    Exact pruning (``prune``, on by default): every template is also kept as
+    uint8, p̂ = clip(round(255 p), 0, 255), with its rounding error
+    E_t = Σ|p − p̂/255|. Per frame the view is quantised too, the integer sums
+    S(k, q) = Σ|v̂ − t̂| of every template and shift are taken with SSE2
+    ``psadbw`` (16 pixels per instruction, four templates per load of the view),
+    and since |v − t| ≥ |v̂ − t̂|/255 − |v − v̂| − |t − t̂|,
+
+        w·d(k) ≥ LB(k) = min_q S(k, q)/255 − E_v − E_t(k),   w·d(k) ≤ UB(k) = LB(k) + 2(E_v + E_t(k)).
+
+    Templates with LB(k) > min UB (plus a margin above the float32 rounding of
+    the sums) cannot be the best and are skipped; the others (a handful: those
+    within about two quantisation steps per pixel of the best) are compared in
+    float32 by the same code as the brute force, so b, d(b), s* and the
+    template creation are those of the brute force bit for bit
+    (``tests/ratslam/test_view_pruning.py``). The d(k) of pruned templates read
+    NOT_COMPARED in ``differences``; ``compared`` counts the float comparisons
+    of the last step. On other machines than x86 the integer sums are a plain
+    loop (same results). Code that writes ``templates`` directly calls
+    :meth:`templates_changed` (``set_state`` does).
+
     Size: the capacity (templates that can be stored, default 10,000). When it is
     full the view cells keep matching and report the best template as active.
     Params: ``threshold`` σ_th (mean absolute intensity difference, 0.085 in the
     St Lucia configuration; the PCNN–CANN paper uses 0.07), ``shift`` (columns, 5),
-    ``step`` (columns, 1).
+    ``step`` (columns, 1), ``prune`` (exact pruning, true; false: brute force),
+    ``threads`` (threads sharing the uint8 bound pass, 1; any number gives the same results).
     """
 
     params = {
@@ -238,8 +464,12 @@ class ViewCells(Group):
         "step": Param(1, int, low=1, doc="column step of the search (vt_step_match)", unit="columns"),
         "panoramic": Param(False, bool, doc="360° views: shifts wrap around (vt_panoramic)"),
         "mean_prefilter": Param(True, bool, doc="skip templates whose mean differs by more than σ_th + ε"),
+        "prune": Param(True, bool, doc="exact pruning by the uint8 lower bound (same match as brute force; "
+                                       "d(k) of pruned templates reads NOT_COMPARED)"),
         "prefilter_epsilon": Param(0.005, float, low=0, doc="ε of the mean prefilter (OpenRatSLAM's epsilon)",
                                    unit="intensity"),
+        "threads": Param(1, int, low=1, high=64, doc="threads sharing the uint8 bound pass of the pruning "
+                                                       "(its kernels release the GIL; same results for any number)"),
         "learn": Param(True, bool, runtime=True, doc="store novel views (false: only match)"),
     }
     roles = {"view": Input(required=True, dtype="float", ndim=(1, 2),
@@ -275,7 +505,33 @@ class ViewCells(Group):
         self._t_step = 0 if self.p.panoramic else ny * self.p.step
         self._count = ny * nx if self.p.panoramic else ny * (nx - 2 * self.p.shift)
         self._cand = np.zeros(cap + 4, np.int64)
+        # exact pruning: the templates and the view quantised to uint8 (derived from the
+        # state, rebuilt on set_state), their rounding errors, the bound's work array
+        qs = quant_stride(ny * nx)
+        self._tq = np.zeros((cap, qs), np.uint8)
+        self._terr = np.zeros(cap, np.float64)
+        self._nq = 0                              # templates quantised so far
+        self._vq = np.zeros((self._shifted.shape[0], qs), np.uint8)
+        self._verr = np.zeros(self._shifted.shape[0], np.float64)
+        self._sq = np.zeros(cap + 4, np.int64)
+        self.compared = 0          # templates compared in float at the last step (brute force: all n)
         return _view_ports(cap)
+
+    def templates_changed(self) -> None:
+        """Call after writing ``templates`` directly (not through ``step``): the
+        quantised copies the pruning reads are rebuilt before the next match."""
+        self._nq = 0
+
+    def set_state(self, state):
+        super().set_state(state)
+        self.templates_changed()
+
+    def _sync_quantised(self, n: int) -> None:
+        if self._nq > n:
+            self._nq = 0
+        if self._nq < n:
+            quantise_rows(self.templates[self._nq:n], self._tq[self._nq:n], self._terr[self._nq:n])
+            self._nq = n
 
     @property
     def differences(self) -> np.ndarray:
@@ -295,10 +551,57 @@ class ViewCells(Group):
         view = view.reshape(self._view_shape)
         vmean = float(view.mean())
         shifted_views(view, p.shift, p.step, p.panoramic, self._shifted)
-        b, db, q = match_kernel(self.templates, self.means, int(self.n_templates), self._shifted, self._n_off,
-                                self._t_step, self._count, vmean, p.mean_prefilter,
-                                p.threshold + p.prefilter_epsilon, self._cand, self._d)
+        n = int(self.n_templates)
+        if p.prune and p.threads > 1:
+            self._sync_quantised(n)
+            quantise_rows(self._shifted, self._vq, self._verr)
+            b, db, q = self._match_threaded(n, vmean)
+        elif p.prune:
+            self._sync_quantised(n)
+            quantise_rows(self._shifted, self._vq, self._verr)
+            b, db, q, self.compared = match_pruned(
+                self.templates, self._tq, self._terr, self.means, n, self._shifted, self._vq.reshape(-1),
+                self._vq.shape[1] if p.panoramic else 0, float(self._verr.max()), self._n_off, self._t_step,
+                self._count, vmean, p.mean_prefilter, p.threshold + p.prefilter_epsilon, self._cand, self._sq,
+                self._d)
+        else:
+            b, db, q = match_kernel(self.templates, self.means, n, self._shifted, self._n_off,
+                                    self._t_step, self._count, vmean, p.mean_prefilter,
+                                    p.threshold + p.prefilter_epsilon, self._cand, self._d)
+            self.compared = n
         self._decide(view, vmean, b, db, q * p.step - p.shift if b >= 0 else 0)
+
+    def _match_threaded(self, n: int, vmean: float):
+        """:func:`match_pruned` with the bound pass split over ``threads`` threads
+        (contiguous runs of candidates, whole blocks of four; the main thread takes
+        the last run). min UB is the min of the runs' — the same selection."""
+        p = self.p
+        cand, sq = self._cand, self._sq
+        nc = _prefilter(self.means, n, vmean, p.mean_prefilter, p.threshold + p.prefilter_epsilon, cand, self._d)
+        if nc == 0:
+            self.compared = 0
+            return -1, 1e300, 0
+        vq = self._vq.reshape(-1)
+        v_stride = self._vq.shape[1] if p.panoramic else 0
+        v_err = float(self._verr.max())
+        per = (nc + 4 * p.threads - 1) // (4 * p.threads) * 4
+        bounds = [(lo, min(lo + per, nc)) for lo in range(0, nc, per)]
+
+        def run(lo, hi):
+            return bound_kernel(self._tq, self._terr, cand[lo:], hi - lo, vq, v_stride, v_err, self._n_off,
+                                self._t_step, self._count, sq[lo:])
+        if getattr(self, "_pool", None) is None:
+            from concurrent.futures import ThreadPoolExecutor
+            self._pool = ThreadPoolExecutor(p.threads - 1, thread_name_prefix=f"{self.name}-bound")
+        futs = [self._pool.submit(run, lo, hi) for lo, hi in bounds[:-1]]
+        ub = run(*bounds[-1])
+        for f in futs:
+            ub = min(ub, f.result())
+        nk = prune_select(cand, nc, sq, self._terr, v_err, ub, self._count, self._d)
+        self.compared = nk
+        b, db, q = exact_kernel(self.templates, cand, nk, self._shifted, self._n_off, self._t_step, self._count,
+                                self._d)
+        return b, db, q
 
     def _decide(self, view, vmean, b, db, s):
         """Eq. 11 and the one-shot storage of a novel view; fills the outputs."""
@@ -310,6 +613,9 @@ class ViewCells(Group):
             self.templates[n] = view.T.reshape(-1)     # column-major
             self.means[n] = vmean
             self.n_templates[...] = n + 1
+            if self._nq == n:
+                quantise_rows(self.templates[n:n + 1], self._tq[n:n + 1], self._terr[n:n + 1])
+                self._nq = n + 1
             active, s_act, is_new = n, 0, True
         elif b >= 0:
             active, s_act, is_new = b, s, False
@@ -437,4 +743,5 @@ class ExternalViewCells(Group):
         return 50
 
 
-__all__ = ["ViewCells", "ExternalViewCells", "match_kernel", "match_reference", "shifted_views", "NOT_COMPARED"]
+__all__ = ["ViewCells", "ExternalViewCells", "match_kernel", "match_pruned", "exact_kernel", "bound_kernel",
+           "prune_select", "quantise_rows", "quant_stride", "match_reference", "shifted_views", "NOT_COMPARED"]

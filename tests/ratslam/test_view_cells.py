@@ -5,8 +5,8 @@ import re
 import numpy as np
 import pytest
 
-from groups.ratslam.view_cells import (NOT_COMPARED, ExternalViewCells, ViewCells, match_kernel, match_reference,
-                                       shifted_views)
+from groups.ratslam.view_cells import (NOT_COMPARED, ExternalViewCells, ViewCells, exact_kernel, match_kernel,
+                                       match_reference, shifted_views)
 from neurosim.testing import drive
 
 
@@ -57,11 +57,10 @@ def test_kernel_vectorises():
     """The inner sum over a template's pixels compiles to packed (SIMD) float32
     arithmetic (a fresh, uncached compile of the kernel: cached code cannot be inspected)."""
     from numba import njit
-    fresh = njit(nogil=True, fastmath=True)(match_kernel.py_func)
+    fresh = njit(nogil=True, fastmath=True)(exact_kernel.py_func)
     T = np.zeros((4, 24), np.float32)
     V = np.zeros((1, 16), np.float32)
-    fresh(T, np.zeros(4, np.float32), 4, V, 3, 4, 16, 0.0, False, 0.1, np.zeros(8, np.int64),
-          np.zeros(4, np.float32))
+    fresh(T, np.arange(8, dtype=np.int64) % 4, 4, V, 3, 4, 16, np.zeros(4, np.float32))
     asm = fresh.inspect_asm(fresh.signatures[0])
     assert re.search(r"\b(v?subps|vfmadd\w*ps|v?mulps)\b", asm), "no packed single-precision arithmetic"
 
