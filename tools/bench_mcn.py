@@ -6,11 +6,21 @@ MCN: frames/s while learning, measured around frame 100, 700, 1,000, 2,000 and
 800 connections, 32 cells, θ 0.55) with 8,192-bit sLSBH-like inputs (2,048 bits
 set). The inputs are random codes — the worst case: every frame is new and
 creates k_min = 50 minicolumns and 50 × 50 PLCs — so the frame count is also
-the growth of the network. Memory: bytes of the connection arrays and the
-process RSS (``mcn_rss_mb`` resident at the end, ``mcn_peak_rss_mb`` the peak,
-which includes the inverted index built for the comparison). At 1,000 frames
-the overlap step is also timed on an inverted index by input bit (same input,
-same candidates), the layout the bitsets were measured against.
+the growth of the network (250,000 columns at 5,000 frames). Memory: bytes of
+the connection arrays and the process RSS (``mcn_rss_mb`` resident with the
+network at its last mark, before the layout comparisons; ``mcn_peak_rss_mb``
+the peak, which includes the input-space bitsets and inverted index built for
+them).
+
+Old vs new in the same run: the network uses the grouped layout (masks over the
+union of each creation group, pruned overlap; ``groups/neocortex/mcn.py``). At
+1,000 and at the last mark the overlap step is timed on the same network and
+input in the previous layouts too — packed input-space bitsets
+(``mcn_overlap_ms_bitset_at_N``, the layout before) and, at 1,000, an inverted
+index by input bit — and with the grouped kernel on 2 threads; candidates are
+checked identical. ``mcn_bitset_fps_at_1000`` runs the previous layout
+(``layout='bitset'``) from frame 0 on the same inputs, whose winners are
+checked identical to the grouped run's at every frame up to 1,000.
 
 GCN: ms per step at 100×100×18 with one packet (sparse path, moving at 10 Hz
 odometry speeds) and with several packets (the dense fallback:
@@ -102,53 +112,115 @@ def _overlap_inverted(ptr, cols, active, acc, touched, ff_count, theta, cand, sc
     return n
 
 
-def bench_overlap_layouts(m, x) -> dict:
-    """Overlap step of the MCN ``m`` on input ``x``: the packed bitsets (used)
-    against an inverted index by input bit, same input, same candidates."""
+def _overlap_grouped(m, words, threads, cand, score):
+    """The grouped overlap of MCN ``m`` with the given thread count (its own setting restored)."""
+    keep, m.threads = m.threads, threads
+    try:
+        n = m._overlap(words)
+        cand[:n], score[:n] = m._cand[:n], m._score[:n]
+        return n
+    finally:
+        m.threads = keep
+
+
+def bench_overlap_layouts(m, x, inverted=True) -> dict:
+    """Overlap step of the MCN ``m`` (grouped layout) on input ``x``, against
+    the same connections as packed input-space bitsets (the layout before) and
+    as an inverted index by input bit; same input, identical candidates."""
     words = np.zeros(m.n_words, np.uint64)
     pack_bits(x, words)
-    ptr, cols = _inverted_index(m.ff_bits, m.n_cols, m.n_input)
+    ff_bits = m.column_bits()
     active = np.flatnonzero(x).astype(np.int64)
-    cand, score = np.zeros(m.n_cols, np.int64), np.zeros(m.n_cols)
-    cand2, score2 = np.zeros(m.n_cols, np.int64), np.zeros(m.n_cols)
-    acc, touched = np.zeros(m.n_cols, np.int32), np.zeros(m.n_cols, np.int64)
-    n1 = overlap_kernel(m.ff_bits, m.ff_count, m.n_cols, words, m.theta, cand, score)
-    n2 = _overlap_inverted(ptr, cols, active, acc, touched, m.ff_count, m.theta, cand2, score2)
-    assert n1 == n2 and np.array_equal(cand[:n1], cand2[:n2]) and np.array_equal(score[:n1], score2[:n2])
-    return {"bitset": _median_ms(lambda: overlap_kernel(m.ff_bits, m.ff_count, m.n_cols, words, m.theta,
-                                                        cand, score), 7),
-            "inverted": _median_ms(lambda: _overlap_inverted(ptr, cols, active, acc, touched, m.ff_count,
-                                                             m.theta, cand2, score2), 7),
-            "fanout": float(np.mean(np.diff(ptr)[active]))}
+    res = {}
+    c0, s0 = np.zeros(m.n_cols, np.int64), np.zeros(m.n_cols)
+    runs = {"grouped": lambda c, s: _overlap_grouped(m, words, 1, c, s),
+            "grouped_2threads": lambda c, s: _overlap_grouped(m, words, 2, c, s),
+            "bitset": lambda c, s: overlap_kernel(ff_bits, m.ff_count, m.n_cols, words, m.theta, c, s)}
+    if inverted:
+        ptr, cols = _inverted_index(ff_bits, m.n_cols, m.n_input)
+        acc, touched = np.zeros(m.n_cols, np.int32), np.zeros(m.n_cols, np.int64)
+        runs["inverted_index"] = lambda c, s: _overlap_inverted(ptr, cols, active, acc, touched, m.ff_count,
+                                                                m.theta, c, s)
+        res["fanout"] = float(np.mean(np.diff(ptr)[active]))
+    n0 = runs["bitset"](c0, s0)
+    bufs = {}
+    for k, f in runs.items():
+        c, s = np.zeros(m.n_cols, np.int64), np.zeros(m.n_cols)
+        n = f(c, s)
+        assert n == n0 and np.array_equal(c[:n], c0[:n0]) and np.array_equal(s[:n], s0[:n0]), k
+        bufs[k] = (c, s)
+    meds = {k: [] for k in runs}
+    for _ in range(3):                          # interleaved rounds: load changes hit all alike
+        for k, f in runs.items():
+            meds[k].append(_median_ms(lambda: f(*bufs[k]), 5, rounds=1))
+    res.update({k: float(np.median(v)) for k, v in meds.items()})
+    res["candidates"] = int(n0)
+    return res
 
 
-def bench_mcn(marks, window=30, layouts_at=1000) -> dict:
-    rng = np.random.default_rng(0)
-    m = MinicolumnNetwork(8192)
-    m.compute(_codes(rng, 1)[0], rng)           # compile
+def _run_marks(m, marks, window, seed=0, record=None, on_mark=None):
+    """Frames/s of ``m`` around each mark on the bench's random codes (seeded);
+    ``record`` collects the winners of every frame; ``on_mark(mark, rng)`` after each."""
+    rng = np.random.default_rng(seed)
+    x = _codes(rng, 1)[0]
+    w = m.compute(x, rng)                       # compile
+    if record is not None:
+        record.append(w.copy())
     out = {}
     t_frame = 1
     for mark in marks:
         while t_frame < mark - window:
-            m.compute(_codes(rng, 1)[0], rng)   # a fresh random code: every frame is new
+            w = m.compute(_codes(rng, 1)[0], rng)   # a fresh random code: every frame is new
+            if record is not None:
+                record.append(w.copy())
             t_frame += 1
         times = []
         for _ in range(window):
             x = _codes(rng, 1)[0]
             t0 = time.perf_counter()
-            m.compute(x, rng)
+            w = m.compute(x, rng)
             times.append(time.perf_counter() - t0)
+            if record is not None:
+                record.append(w.copy())
             t_frame += 1
-        out[f"mcn_fps_at_{mark}"] = 1.0 / float(np.median(times))
+        out[mark] = 1.0 / float(np.median(times))
+        if on_mark is not None:
+            on_mark(mark, rng)
+    return out
+
+
+def bench_mcn(marks, window=30, layouts_at=1000) -> dict:
+    out = {}
+    # the previous layout up to 1,000 frames, its winners kept to check the new one
+    old_w = []
+    old_marks = [k for k in marks if k <= layouts_at]
+    old = _run_marks(MinicolumnNetwork(8192, layout="bitset"), old_marks, window, record=old_w)
+    out[f"mcn_bitset_fps_at_{old_marks[-1]}"] = old[old_marks[-1]]
+    m = MinicolumnNetwork(8192)
+    new_w = []
+
+    def on_mark(mark, rng):
         out[f"mcn_columns_at_{mark}"] = m.n_cols
         out[f"mcn_connection_mb_at_{mark}"] = m.connection_bytes() / 2 ** 20
-        if mark == layouts_at:
-            lay = bench_overlap_layouts(m, _codes(rng, 1)[0])
-            out[f"mcn_overlap_ms_bitset_at_{mark}"] = lay["bitset"]
-            out[f"mcn_overlap_ms_inverted_index_at_{mark}"] = lay["inverted"]
-            out[f"mcn_inverted_index_fanout_at_{mark}"] = lay["fanout"]
+        if mark == old_marks[-1]:
+            out["mcn_winners_identical_to_bitset"] = len(new_w) == len(old_w) and all(
+                np.array_equal(a, b) for a, b in zip(new_w, old_w))
+            new_w.clear()
+            old_w.clear()
+        if mark == marks[-1]:
+            out["mcn_rss_mb"] = _rss_mb()       # resident now, with the network at its last mark
+        if mark in (layouts_at, marks[-1]):
+            lay = bench_overlap_layouts(m, _codes(rng, 1)[0], inverted=mark == layouts_at)
+            for k in ("grouped", "grouped_2threads", "bitset", "inverted_index"):
+                if k in lay:
+                    out[f"mcn_overlap_ms_{k}_at_{mark}"] = lay[k]
+            if "fanout" in lay:
+                out[f"mcn_inverted_index_fanout_at_{mark}"] = lay["fanout"]
+
+    fps = _run_marks(m, marks, window, record=new_w, on_mark=on_mark)
+    for mark, v in fps.items():
+        out[f"mcn_fps_at_{mark}"] = v
     out["mcn_connections"] = int(m.n_plc)
-    out["mcn_rss_mb"] = _rss_mb()               # resident now, with the network at its last mark
     out["mcn_peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return out
 

@@ -20,19 +20,33 @@ Place descriptor: the winner cells; overlap score(D¹, D²) = 2⟨D¹, D²⟩ / 
 
 Storage (arrays, never Python lists; everything grows by doubling, so memory is
 linear in the columns and connections learned):
-- feed-forward connections: one packed bitset row per column, ``ff_bits``
-  (capacity × ⌈|I|/64⌉ uint64) — 1 KiB per column for an 8,192-bit input, less
-  than 800 int16 indices, and the overlap is a popcount of AND-ed words.
-  Measured against an inverted index (for each input bit, the columns
-  connected to it; the overlap accumulated over the active bits' columns):
-  with 25 %-dense sLSBH codes every active bit reaches ~n_conn/|I| ≈ 10 % of
-  all columns, so the index does Σ fan-out ≈ 200 scattered increments per
-  column per frame against 128 streamed AND+popcount words, and was 6× slower
-  (50,000 columns: 56–69 ms vs 10 ms; 250,000: 300 ms vs 52 ms). Neither is
-  flat in the column count on dense codes: the overlap must read what each
-  column stores (~1 KiB here; the information-theoretic minimum for 800 of the
-  2,048 bits of the creation frame is ~250 B), so the step is memory-bound and
-  linear in the columns (tools/bench_mcn.py);
+- feed-forward connections (``layout='grouped'``, the default): the columns
+  created in one step form a group g; F_j ⊆ U_g, the union of the group's
+  connections (≤ the active bits of that step), stored once as an input-space
+  bitset ``g_bits[g]``; each column stores its mask over U_g in U-relative
+  coordinates (bit p = the p-th bit of U_g), in rows of 8 uint64 = 512 bits
+  (``ff_rel``, line-major within the group): 256 B per column for 2,048-bit
+  unions instead of 1 KiB. The overlap is exact with pruning: with
+  q = |U_g ∩ I| (128 AND+popcount words per group) and t_j the least count
+  with c/|F_j| ≥ θ (``ff_thr``), |F_j ∩ I| ≤ q − |(U_g ∩ I) − F_j|_seen (set difference), so a
+  column is dropped as soon as the bits of U_g ∩ I already read outside F_j
+  exceed q − t_j. U_g ∩ I is compressed to U-relative coordinates line by line
+  (software PEXT, a byte table) only as far as some column of the group still
+  needs; survivors are counted to the end. Random 25 %-dense columns are
+  dropped after 1–2 lines (~80 B read per column, ~30 ns per column on this
+  box, compute-bound) instead of 128 words (1 KiB, ~90 ns, memory-bound):
+  at 250,000 columns (5,000 random frames of tools/bench_mcn.py): 8.0 ms of CPU
+  time against 24.1 ms for the bitsets (12.0 vs 42.4 ms wall in one loaded
+  bench run), identical candidates; 2 threads (``threads``) only pay on an
+  idle machine. ``layout='bitset'`` keeps the
+  previous storage (``ff_bits``, one packed input-space row per column; popcount
+  of AND-ed words) for comparison. An inverted index (for each input bit, the
+  columns connected to it) was 6× slower than the bitsets: with 25 %-dense
+  codes every active bit reaches ~n_conn/|I| ≈ 10 % of all columns (Σ fan-out
+  ≈ 200 scattered increments per column per frame). A fixed-width uint16 index
+  array would be 1,600 B per column, more than the bitset. No exact layout is
+  flat in the column count on dense random codes: every column must be read
+  far enough to rule it out, so the step stays linear in the columns;
 - PLCs: an edge pool ``plc_dst``/``plc_next`` chained from ``plc_head[cell]``
   (adjacency lists in arrays), plus ``out_deg[cell]``;
 - PSICs: an edge pool (``ps_src`` bit, ``ps_dst`` cell, ``ps_t`` creation step)
@@ -41,7 +55,9 @@ linear in the columns and connections learned):
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, prange, types
+from numba.extending import intrinsic
 
 _M1 = np.uint64(0x5555555555555555)
 _M2 = np.uint64(0x3333333333333333)
@@ -82,6 +98,250 @@ def overlap_kernel(ff_bits, ff_count, n_cols, words, theta, cand, score):
             score[n] = o
             n += 1
     return n
+
+
+@intrinsic
+def _ctpop(typingctx, x):
+    """Population count of a uint64 (LLVM's ctpop: the POPCNT instruction where there is one)."""
+    def codegen(context, builder, signature, args):
+        return builder.call(builder.module.declare_intrinsic("llvm.ctpop", [ir.IntType(64)]), args)
+    return types.uint64(types.uint64), codegen
+
+
+def _pext_table():
+    """PEXT_LUT[u·256 + v]: the bits of byte v at the set positions of byte u, packed low."""
+    lut = np.zeros(65536, np.uint8)
+    v = np.arange(256)
+    for u in range(256):
+        r = np.zeros(256, np.int64)
+        for i, b in enumerate(b for b in range(8) if u >> b & 1):
+            r |= ((v >> b) & 1) << i
+        lut[u * 256:(u + 1) * 256] = r
+    return lut
+
+
+PEXT_LUT = _pext_table()
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _pext64(v, u, lut):
+    """The bits of v at the set positions of u, packed low (software PEXT by bytes)."""
+    x = u - ((u >> np.uint64(1)) & _M1)
+    x = (x & _M2) + ((x >> np.uint64(2)) & _M2)
+    x = (x + (x >> np.uint64(4))) & _M4
+    offs = (x * _H01) << np.uint64(8)          # byte i: set bits of u in bytes < i
+    r = np.uint64(0)
+    for i in range(8):
+        sh = np.uint64(8 * i)
+        ui = (u >> sh) & np.uint64(255)
+        vi = (v >> sh) & np.uint64(255)
+        r |= np.uint64(lut[ui * np.uint64(256) + vi]) << ((offs >> sh) & np.uint64(255))
+    return r
+
+
+@njit(nogil=True, cache=True)
+def min_count(count, theta):
+    """The least overlap count c with float64(c) / count ≥ θ (count + 1 if none):
+    the exact integer form of the test o_j ≥ θ."""
+    c = int(np.ceil(theta * count))
+    while c > 0 and np.float64(c - 1) / count >= theta:
+        c -= 1
+    while c <= count and np.float64(c) / count < theta:
+        c += 1
+    return c
+
+
+@njit(nogil=True, cache=True)
+def new_columns_grouped(g_bits, g_start, g_off, g_lines, n_groups, ff_rel, n_lines, ff_count, ff_thr, n_cols,
+                        active_bits, n_conn, u, theta, rank):
+    """Columns n_cols … n_cols+len(u)−1 as one group: the same draws as
+    :func:`new_columns`, stored as masks over the group's union U (its bits in
+    ascending order). Line l (bits 512l … 512l+511 of the mask) of column
+    n_cols+r is row g_off + l·len(u) + r of ``ff_rel``. Returns n_lines."""
+    n_new = u.shape[0]
+    n_act = active_bits.shape[0]
+    pool = active_bits.copy()
+    conn = np.empty((n_new, n_conn), np.int64)
+    g = n_groups
+    for w in range(g_bits.shape[1]):
+        g_bits[g, w] = np.uint64(0)
+    for r in range(n_new):
+        for k in range(n_conn):
+            s = k + int(u[r, k] * (n_act - k))
+            if s >= n_act:
+                s = n_act - 1
+            t = pool[k]
+            pool[k] = pool[s]
+            pool[s] = t
+            b = pool[k]
+            conn[r, k] = b
+            g_bits[g, b >> 6] |= np.uint64(1) << np.uint64(b & 63)
+        ff_count[n_cols + r] = n_conn
+        ff_thr[n_cols + r] = min_count(n_conn, theta)
+    size = 0                                   # rank of each bit of U
+    for w in range(g_bits.shape[1]):
+        v = g_bits[g, w]
+        while v != np.uint64(0):
+            low = v & (~v + np.uint64(1))
+            rank[w * 64 + np.int64(_ctpop(low - np.uint64(1)))] = size
+            size += 1
+            v ^= low
+    nl = max(1, (size + 511) >> 9)
+    for i in range(n_lines, n_lines + nl * n_new):
+        for w in range(8):
+            ff_rel[i, w] = np.uint64(0)
+    for r in range(n_new):
+        for k in range(n_conn):
+            p = rank[conn[r, k]]
+            ff_rel[n_lines + (p >> 9) * n_new + r, (p >> 6) & 7] |= np.uint64(1) << np.uint64(p & 63)
+    g_start[g] = n_cols
+    g_start[g + 1] = n_cols + n_new
+    g_off[g] = n_lines
+    g_lines[g] = nl
+    return n_lines + nl * n_new
+
+
+@njit(nogil=True, cache=True)
+def overlap_grouped(g_bits, g_start, g_off, g_lines, g0, g1, ff_rel, ff_count, ff_thr, words, theta, lut,
+                    q, surv, hits, lim, cand, score, n):
+    """Candidates o_j ≥ θ of the columns of groups g0 … g1−1, ascending, appended
+    to cand/score from n; returns the new count. Exact, with pruning: F_j ⊆ U_g,
+    so |F_j ∩ I| ≤ |U_g ∩ I| − (bits of U_g ∩ I seen so far outside F_j); the
+    masks are read line by line (512 bits of U_g, in U-relative coordinates:
+    U_g ∩ I compressed by a software PEXT) and a column is dropped as soon as
+    that bound falls below its least count. Random columns are dropped after
+    one or two lines."""
+    nw = words.shape[0]
+    for g in range(g0, g1):
+        qn = 0
+        for w in range(nw):
+            qn += np.int64(_ctpop(g_bits[g, w] & words[w]))
+        j0 = g_start[g]
+        ns = 0
+        for j in range(j0, g_start[g + 1]):
+            t = ff_thr[j]
+            if t <= qn:
+                surv[ns] = j
+                hits[ns] = 0
+                lim[ns] = qn - t
+                ns += 1
+        if ns == 0:
+            continue
+        n_g = g_start[g + 1] - j0
+        off = g_off[g]
+        wc = 0                                 # stream of U ∩ I compressed to U-relative bits
+        acc = np.uint64(0)
+        nacc = 0
+        run = 0
+        for ln in range(g_lines[g]):
+            wl = 0
+            while wl < 8:
+                if wc < nw:
+                    uw = g_bits[g, wc]
+                    if uw == np.uint64(0):
+                        wc += 1
+                        continue
+                    c = np.int64(_ctpop(uw))
+                    r = _pext64(words[wc], uw, lut)
+                    wc += 1
+                    acc |= r << np.uint64(nacc)
+                    tot = nacc + c
+                    if tot >= 64:
+                        q[wl] = acc
+                        run += np.int64(_ctpop(acc))
+                        wl += 1
+                        nacc = tot - 64
+                        acc = (r >> np.uint64(c - nacc)) if nacc > 0 else np.uint64(0)
+                    else:
+                        nacc = tot
+                else:
+                    q[wl] = acc
+                    run += np.int64(_ctpop(acc))
+                    acc = np.uint64(0)
+                    nacc = 0
+                    wl += 1
+            q0 = q[0]
+            q1 = q[1]
+            q2 = q[2]
+            q3 = q[3]
+            q4 = q[4]
+            q5 = q[5]
+            q6 = q[6]
+            q7 = q[7]
+            row0 = off + ln * n_g - j0
+            k2 = 0
+            for k in range(ns):
+                j = surv[k]
+                lk = lim[k]
+                row = row0 + j
+                h = hits[k] + np.int64(_ctpop(ff_rel[row, 0] & q0) + _ctpop(ff_rel[row, 1] & q1)
+                                       + _ctpop(ff_rel[row, 2] & q2) + _ctpop(ff_rel[row, 3] & q3)
+                                       + _ctpop(ff_rel[row, 4] & q4) + _ctpop(ff_rel[row, 5] & q5)
+                                       + _ctpop(ff_rel[row, 6] & q6) + _ctpop(ff_rel[row, 7] & q7))
+                surv[k2] = j
+                hits[k2] = h
+                lim[k2] = lk
+                k2 += 1 if run - h <= lk else 0
+            ns = k2
+            if ns == 0:
+                break
+        for k in range(ns):
+            j = surv[k]
+            o = np.float64(hits[k]) / ff_count[j]
+            if o >= theta:
+                cand[n] = j
+                score[n] = o
+                n += 1
+    return n
+
+
+@njit(nogil=True, cache=True, parallel=True)
+def overlap_grouped_parallel(g_bits, g_start, g_off, g_lines, n_groups, ff_rel, ff_count, ff_thr, words, theta,
+                             lut, q, surv, hits, lim, cand, score, n_cand):
+    """:func:`overlap_grouped` over len(n_cand) chunks of groups in parallel
+    (prange); chunk c writes from cand[g_start[first group of c]], then the
+    chunks are joined in order (same result as the serial kernel)."""
+    n_chunks = n_cand.shape[0]
+    for c in prange(n_chunks):
+        a = c * n_groups // n_chunks
+        b = (c + 1) * n_groups // n_chunks
+        base = g_start[a]
+        n_cand[c] = overlap_grouped(g_bits, g_start, g_off, g_lines, a, b, ff_rel, ff_count, ff_thr, words, theta,
+                                    lut, q[c], surv[c], hits[c], lim[c], cand, score, base) - base
+    n = n_cand[0]
+    for c in range(1, n_chunks):
+        base = g_start[c * n_groups // n_chunks]
+        for k in range(n_cand[c]):
+            cand[n + k] = cand[base + k]
+            score[n + k] = score[base + k]
+        n += n_cand[c]
+    return n
+
+
+@njit(nogil=True, cache=True)
+def grouped_to_bitsets(g_bits, g_start, g_off, g_lines, n_groups, ff_rel, out):
+    """The feed-forward connections as input-space bitsets (one row per column)."""
+    nw = g_bits.shape[1]
+    idx = np.empty(nw * 64, np.int64)
+    for g in range(n_groups):
+        size = 0
+        for w in range(nw):
+            v = g_bits[g, w]
+            while v != np.uint64(0):
+                low = v & (~v + np.uint64(1))
+                idx[size] = w * 64 + np.int64(_ctpop(low - np.uint64(1)))
+                size += 1
+                v ^= low
+        j0 = g_start[g]
+        n_g = g_start[g + 1] - j0
+        for j in range(j0, g_start[g + 1]):
+            for w in range(nw):
+                out[j, w] = np.uint64(0)
+            for p in range(size):
+                row = g_off[g] + (p >> 9) * n_g + (j - j0)
+                if (ff_rel[row, (p >> 6) & 7] >> np.uint64(p & 63)) & np.uint64(1):
+                    b = idx[p]
+                    out[j, b >> 6] |= np.uint64(1) << np.uint64(b & 63)
 
 
 def overlap_reference(ff_index_sets, x, theta):
@@ -294,13 +554,18 @@ class MinicolumnNetwork:
     """One MCN (``prediction`` = 'lateral' for PLCs, 'sensory' for PSICs from a
     binary GCN code, 'none'): call :meth:`compute` once per frame."""
 
-    STATE = ("n_cols", "ff_bits", "ff_count", "n_plc", "plc_head", "plc_next", "plc_dst", "out_deg",
+    STATE = ("n_cols", "ff_bits", "ff_count", "ff_thr", "n_groups", "g_bits", "g_start", "g_off", "g_lines",
+             "n_lines", "ff_rel", "n_plc", "plc_head", "plc_next", "plc_dst", "out_deg",
              "n_ps", "ps_src", "ps_dst", "ps_t", "ps_next_fwd", "ps_next_rev", "ps_head_fwd", "ps_head_rev",
              "ps_deg", "prev_win", "n_prev", "prev_act", "n_prev_act", "t")
 
     def __init__(self, n_input, k_max=100, k_min=50, n_conn=800, n_cells=32, theta=0.55,
                  prediction="lateral", plc_learning="all", n_gcn=0, energy_scale=1e-4, cooldown=5,
-                 initial_columns=1024):
+                 initial_columns=1024, layout="grouped", threads=1):
+        if layout not in ("grouped", "bitset"):
+            raise ValueError(f"layout must be 'grouped' or 'bitset', got {layout!r}")
+        self.layout = layout
+        self.threads = max(1, int(threads))
         self.n_input = int(n_input)
         self.k_max, self.k_min, self.n_conn, self.n_cells = int(k_max), int(k_min), int(n_conn), int(n_cells)
         self.theta = float(theta)
@@ -312,8 +577,22 @@ class MinicolumnNetwork:
         self.n_words = (self.n_input + 63) // 64
         cap = int(initial_columns)
         self.n_cols = 0
-        self.ff_bits = np.zeros((cap, self.n_words), np.uint64)
+        grouped = layout == "grouped"
+        # 'bitset': one packed input-space row per column; 'grouped': masks over
+        # the union of each creation group (ff_rel rows of 8 words) + the unions
+        self.ff_bits = np.zeros((1 if grouped else cap, self.n_words), np.uint64)
         self.ff_count = np.zeros(cap, np.int32)
+        self.ff_thr = np.zeros(cap, np.int32)
+        self.n_groups = 0
+        gcap = 64 if grouped else 1
+        self.g_bits = np.zeros((gcap, self.n_words), np.uint64)
+        self.g_start = np.zeros(gcap + 1, np.int64)
+        self.g_off = np.zeros(gcap, np.int64)
+        self.g_lines = np.zeros(gcap, np.int32)
+        self.n_lines = 0
+        self.ff_rel = np.zeros((cap * 4 if grouped else 1, 8), np.uint64)
+        self._gmax = max(self.k_min, 1)        # largest group (scratch of the kernel)
+        self._rank = np.zeros(self.n_input, np.int64) if grouped else np.zeros(1, np.int64)
         cc = cap * self.n_cells
         # per-cell arrays of the other prediction mode are not allocated (1 entry)
         cl, cs = (cc, 1) if prediction != "sensory" else (1, cc)
@@ -339,6 +618,7 @@ class MinicolumnNetwork:
         self.t = 0
         # scratch
         self._words = np.zeros(self.n_words, np.uint64)
+        self._scratch = None
         self._cand = np.zeros(cap, np.int64)
         self._score = np.zeros(cap, np.float64)
         self._pred = np.zeros(cc, np.bool_)
@@ -357,11 +637,13 @@ class MinicolumnNetwork:
 
     # ------------------------------------------------------------ capacity
     def _ensure_columns(self, n):
-        if n <= self.ff_bits.shape[0]:
+        if n <= self.ff_count.shape[0]:
             return
-        self.ff_bits = _grow(self.ff_bits, n)
-        cap = self.ff_bits.shape[0]
-        self.ff_count = _grow(self.ff_count, cap)
+        self.ff_count = _grow(self.ff_count, n)
+        cap = self.ff_count.shape[0]
+        if self.layout == "bitset":
+            self.ff_bits = _grow(self.ff_bits, cap)
+        self.ff_thr = _grow(self.ff_thr, cap)
         self._cand = _grow(self._cand, cap)
         self._score = _grow(self._score, cap)
         cc = cap * self.n_cells
@@ -374,6 +656,63 @@ class MinicolumnNetwork:
         self._pred = _grow(self._pred, cc)
         self._seen = _grow(self._seen, cc)
         self._pred_list = _grow(self._pred_list, cc)
+
+    def _ensure_groups(self, n_groups, n_lines):
+        if n_groups > self.g_bits.shape[0]:
+            self.g_bits = _grow(self.g_bits, n_groups)
+            gcap = self.g_bits.shape[0]
+            self.g_start = _grow(self.g_start, gcap + 1)
+            self.g_off = _grow(self.g_off, gcap)
+            self.g_lines = _grow(self.g_lines, gcap)
+        if n_lines > self.ff_rel.shape[0]:
+            self.ff_rel = _grow(self.ff_rel, n_lines)
+
+    def _overlap(self, words):
+        """Candidate columns (o_j ≥ θ, ascending) into self._cand/_score; returns their count."""
+        if self.layout == "bitset":
+            return overlap_kernel(self.ff_bits, self.ff_count, self.n_cols, words, self.theta, self._cand,
+                                  self._score)
+        if self.n_groups == 0:
+            return 0
+        chunks = min(self.threads, self.n_groups)
+        if self._scratch is None or self._scratch[0].shape[0] < chunks or self._scratch[1].shape[1] < self._gmax:
+            self._scratch = (np.zeros((chunks, 8), np.uint64), np.zeros((chunks, self._gmax), np.int64),
+                             np.zeros((chunks, self._gmax), np.int64), np.zeros((chunks, self._gmax), np.int64))
+        q, surv, hits, lim = self._scratch
+        if chunks == 1:
+            return overlap_grouped(self.g_bits, self.g_start, self.g_off, self.g_lines, 0, self.n_groups,
+                                   self.ff_rel, self.ff_count, self.ff_thr, words, self.theta, PEXT_LUT, q[0],
+                                   surv[0], hits[0], lim[0], self._cand, self._score, 0)
+        return overlap_grouped_parallel(self.g_bits, self.g_start, self.g_off, self.g_lines, self.n_groups,
+                                        self.ff_rel, self.ff_count, self.ff_thr, words, self.theta, PEXT_LUT,
+                                        q[:chunks], surv[:chunks], hits[:chunks], lim[:chunks], self._cand,
+                                        self._score, np.zeros(chunks, np.int64))
+
+    def _create(self, active_bits, n_new, n_conn, u):
+        """Create n_new columns from the active bits (uniforms u); returns their indices."""
+        self._ensure_columns(self.n_cols + n_new)
+        start = self.n_cols
+        if self.layout == "bitset":
+            self.n_cols = new_columns(self.ff_bits, self.ff_count, self.n_cols, active_bits, n_conn, u)
+            self.ff_thr[start:self.n_cols] = min_count(n_conn, self.theta)
+        else:
+            size = min(active_bits.size, n_new * n_conn)
+            self._ensure_groups(self.n_groups + 1, self.n_lines + max(1, (size + 511) // 512) * n_new)
+            self.n_lines = new_columns_grouped(self.g_bits, self.g_start, self.g_off, self.g_lines, self.n_groups,
+                                               self.ff_rel, self.n_lines, self.ff_count, self.ff_thr, self.n_cols,
+                                               active_bits, n_conn, u, self.theta, self._rank)
+            self.n_groups += 1
+            self.n_cols += n_new
+            self._gmax = max(self._gmax, n_new)
+        return np.arange(start, self.n_cols)
+
+    def column_bits(self) -> np.ndarray:
+        """The feed-forward connections F_j as input-space bitsets (n_cols × ⌈|I|/64⌉ uint64, a copy)."""
+        if self.layout == "bitset":
+            return self.ff_bits[:self.n_cols].copy()
+        out = np.zeros((self.n_cols, self.n_words), np.uint64)
+        grouped_to_bitsets(self.g_bits, self.g_start, self.g_off, self.g_lines, self.n_groups, self.ff_rel, out)
+        return out
 
     def _ensure_plc(self, n):
         if n > self.plc_dst.shape[0]:
@@ -392,8 +731,7 @@ class MinicolumnNetwork:
         x = np.asarray(x).reshape(-1).astype(np.bool_, copy=False)
         pack_bits(x, self._words)
         # spatial pooler
-        n_c = overlap_kernel(self.ff_bits, self.ff_count, self.n_cols, self._words, self.theta,
-                             self._cand, self._score)
+        n_c = self._overlap(self._words)
         if n_c > self.k_max:
             top = np.argsort(-self._score[:n_c], kind="stable")[:self.k_max]
             cols = self._cand[:n_c][top]
@@ -405,11 +743,8 @@ class MinicolumnNetwork:
             if active_bits.size:
                 n_new = self.k_min - cols.size
                 n_conn = min(self.n_conn, active_bits.size)
-                self._ensure_columns(self.n_cols + n_new)
                 u = rng.random((n_new, n_conn))
-                start = self.n_cols
-                self.n_cols = new_columns(self.ff_bits, self.ff_count, self.n_cols, active_bits, n_conn, u)
-                cols = np.concatenate([cols, np.arange(start, self.n_cols)])
+                cols = np.concatenate([cols, self._create(active_bits, n_new, n_conn, u)])
                 self.n_new = n_new
         self.n_active_cols = cols.size
         self.cols[:cols.size] = cols
@@ -459,7 +794,8 @@ class MinicolumnNetwork:
 
     def connection_bytes(self) -> int:
         """Bytes of the connection arrays as allocated (grow by doubling)."""
-        names = ("ff_bits", "ff_count", "plc_head", "plc_next", "plc_dst", "out_deg", "ps_src", "ps_dst", "ps_t",
+        names = ("ff_bits", "ff_count", "ff_thr", "g_bits", "g_start", "g_off", "g_lines", "ff_rel", "plc_head",
+                 "plc_next", "plc_dst", "out_deg", "ps_src", "ps_dst", "ps_t",
                  "ps_next_fwd", "ps_next_rev", "ps_head_fwd", "ps_head_rev", "ps_deg")
         return int(sum(getattr(self, k).nbytes for k in names))
 
@@ -467,7 +803,10 @@ class MinicolumnNetwork:
         """The learned state, trimmed to what is in use."""
         cc = self.n_cols * self.n_cells
         cl, cs = (cc, 1) if self.prediction != "sensory" else (1, cc)
-        lim = {"ff_bits": self.n_cols, "ff_count": self.n_cols, "plc_head": cl, "out_deg": cl,
+        nb = self.n_cols if self.layout == "bitset" else 1
+        lim = {"ff_bits": nb, "ff_count": self.n_cols, "ff_thr": self.n_cols, "g_bits": self.n_groups,
+               "g_start": self.n_groups + 1, "g_off": self.n_groups, "g_lines": self.n_groups,
+               "ff_rel": self.n_lines, "plc_head": cl, "out_deg": cl,
                "ps_head_rev": cs, "ps_deg": cs, "plc_next": self.n_plc, "plc_dst": self.n_plc,
                "ps_src": self.n_ps, "ps_dst": self.n_ps, "ps_t": self.n_ps, "ps_next_fwd": self.n_ps,
                "ps_next_rev": self.n_ps, "prev_win": self.n_prev, "prev_act": self.n_prev_act}
@@ -479,12 +818,22 @@ class MinicolumnNetwork:
 
     def set_state(self, d: dict) -> None:
         n_cols = int(d["n_cols"])
+        if n_cols and (int(d["n_groups"]) == 0) != (self.layout == "bitset"):
+            raise ValueError(f"MCN state of {n_cols} columns was saved with the other layout "
+                             f"(this network: layout '{self.layout}')")
         self.n_cols = 0
         self._ensure_columns(n_cols)
         self.n_cols = n_cols
-        cc = n_cols * self.n_cells
-        self.ff_bits[:n_cols] = d["ff_bits"]
+        if self.layout == "bitset":
+            self.ff_bits[:n_cols] = d["ff_bits"]
         self.ff_count[:n_cols] = d["ff_count"]
+        self.ff_thr[:n_cols] = d["ff_thr"]
+        self.n_groups, self.n_lines = int(d["n_groups"]), int(d["n_lines"])
+        self._ensure_groups(self.n_groups, self.n_lines)
+        for k in ("g_bits", "g_start", "g_off", "g_lines", "ff_rel"):
+            getattr(self, k)[:d[k].shape[0]] = d[k]
+        sizes = np.diff(self.g_start[:self.n_groups + 1])
+        self._gmax = max(self.k_min, 1, int(sizes.max()) if sizes.size else 0)
         for k, fill in (("plc_head", -1), ("ps_head_rev", -1), ("out_deg", 0), ("ps_deg", 0)):
             a = getattr(self, k)
             a[:] = fill
@@ -506,5 +855,6 @@ class MinicolumnNetwork:
 
 
 __all__ = ["MinicolumnNetwork", "overlap_score", "descriptors_to_csr", "overlap_reference", "pack_bits",
-           "overlap_kernel", "new_columns", "predict_plc", "predict_psic", "activate", "learn_plc", "learn_psic",
+           "overlap_kernel", "overlap_grouped", "overlap_grouped_parallel", "new_columns_grouped", "min_count",
+           "grouped_to_bitsets", "new_columns", "predict_plc", "predict_psic", "activate", "learn_plc", "learn_psic",
            "energy_kernel"]

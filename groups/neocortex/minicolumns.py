@@ -33,6 +33,9 @@ class Minicolumns(Group):
     no lateral ones); ``plc_learning: bursting`` restricts PLC learning to the
     winners of bursting columns (the paper's text: all winners). Connections
     live in arrays that grow by doubling (memory linear in what is learned);
+    the feed-forward ones as masks over the union of the columns created in
+    the same step, so that the overlap can drop most columns after reading a
+    tenth of them, exactly (``layout``, see :mod:`groups.neocortex.mcn`);
     ``columns`` lists the active minicolumns, ``stats`` = [active columns,
     bursting, created, total columns, predicted cells, connections].
     """
@@ -50,6 +53,10 @@ class Minicolumns(Group):
         "energy_scale": Param(1e-4, float, low=0, doc="s of eq. 3 (energy per active cell and PSIC)"),
         "cooldown": Param(5, int, low=0, unit="steps", doc="t_cooldown: age before a PSIC injects energy"),
         "initial_columns": Param(1024, int, low=1, doc="initial capacity in minicolumns (grows by doubling)"),
+        "layout": Param("grouped", str, choices=("grouped", "bitset"),
+                        doc="feed-forward storage: masks over each creation group's union with the pruned "
+                            "overlap, or one input-space bitset per column (same results)"),
+        "threads": Param(1, int, low=1, doc="threads of the grouped overlap (numba prange; same results)"),
         "learn": Param(True, bool, runtime=True, doc="create columns and connections (false: inference only)"),
     }
     roles = {
@@ -76,7 +83,8 @@ class Minicolumns(Group):
             raise BuildError(f"{what}: role 'gcn' is only read with prediction 'sensory' "
                              f"(got prediction '{p.prediction}')")
         self.mcn = MinicolumnNetwork(n_in, p.k_max, p.k_min, p.connections, p.cells, p.theta, p.prediction,
-                                     p.plc_learning, n_gcn, p.energy_scale, p.cooldown, p.initial_columns)
+                                     p.plc_learning, n_gcn, p.energy_scale, p.cooldown, p.initial_columns,
+                                     p.layout, p.threads)
         w = p.k_max * p.cells
         self.shape = (w,)
         ports = {"winners": Port((w,), np.int32, "winner cells (place descriptor), padded with −1"),

@@ -1,10 +1,11 @@
 """Minicolumn network (groups/neocortex): spatial pooler against numpy, column
-creation, bursting, PLC and PSIC learning, energy with cooldown, memory."""
+creation, bursting, PLC and PSIC learning, energy with cooldown, memory; the
+grouped layout (pruned overlap) against the bitset layout on seeded sequences."""
 import numpy as np
 import pytest
 
-from groups.neocortex.mcn import (MinicolumnNetwork, descriptors_to_csr, overlap_kernel, overlap_reference,
-                                  overlap_score, pack_bits)
+from groups.neocortex.mcn import (MinicolumnNetwork, descriptors_to_csr, min_count, overlap_kernel,
+                                  overlap_reference, overlap_score, pack_bits)
 from groups.neocortex.minicolumns import Minicolumns
 from neurosim.testing import drive
 
@@ -19,8 +20,9 @@ def _code(rng, n=N_IN, k=250):
 
 def _columns_as_sets(m):
     sets = []
+    ff_bits = m.column_bits()
     for j in range(m.n_cols):
-        bits = np.unpackbits(m.ff_bits[j].view(np.uint8), bitorder="little")[:m.n_input]
+        bits = np.unpackbits(ff_bits[j].view(np.uint8), bitorder="little")[:m.n_input]
         sets.append(np.flatnonzero(bits))
     return sets
 
@@ -38,10 +40,106 @@ def test_overlap_kernel_matches_numpy_reference():
     pack_bits(x, words)
     cand = np.zeros(m.n_cols, np.int64)
     score = np.zeros(m.n_cols)
-    n = overlap_kernel(m.ff_bits, m.ff_count, m.n_cols, words, 0.55, cand, score)
+    n = overlap_kernel(m.column_bits(), m.ff_count, m.n_cols, words, 0.55, cand, score)
     o, active = overlap_reference(sets, x, 0.55)
     assert set(cand[:n]) == set(np.flatnonzero(active)) and 3 in cand[:n]
     np.testing.assert_allclose(score[:n], o[cand[:n]])
+    n2 = m._overlap(words)                      # the grouped (pruned) kernel the network uses
+    assert np.array_equal(m._cand[:n2], cand[:n]) and np.array_equal(m._score[:n2], score[:n])
+
+
+def test_min_count_is_the_exact_integer_threshold():
+    for theta in (0.0, 0.1, 0.3, 0.55, 0.7, 1 / 3, 0.999, 1.0):
+        for count in range(1, 900, 7):
+            c = min_count(count, theta)
+            assert c / count >= theta and (c == 0 or (c - 1) / count < theta), (theta, count, c)
+
+
+def _grouped_vs_bitset(n_in, steps, seed, threads=1, **kw):
+    """Both layouts (and the grouped one on ``threads``) through one seeded
+    sequence mixing revisits with noise (overlaps near θ), new places and
+    sparse frames (fewer active bits than connections); returns per-layout
+    lists of (winners, active columns, created, predicted) and the networks."""
+    nets = {"bitset": MinicolumnNetwork(n_in, layout="bitset", **kw),
+            "grouped": MinicolumnNetwork(n_in, threads=threads, **kw)}
+    runs = {k: [] for k in nets}
+    rngs = {k: np.random.default_rng(seed) for k in nets}
+    src = np.random.default_rng(seed + 1)
+    places = [_code(src, n_in, n_in // 4) for _ in range(6)]
+    for t in range(steps):
+        kind = t % 4
+        if kind == 3:
+            x = _code(src, n_in, n_in // 4)                 # new place
+        elif kind == 2:
+            x = _code(src, n_in, int(src.integers(5, 60)))   # sparse: fewer bits than n_conn
+        else:
+            x = places[int(src.integers(6))].copy()
+            flip = src.choice(n_in, int(src.integers(0, n_in // 3)), replace=False)
+            x[flip] = ~x[flip]                              # noisy revisit
+        for k, m in nets.items():
+            w = m.compute(x, rngs[k]).copy()
+            runs[k].append((w, m.cols[:m.n_active_cols].copy(), m.n_new, m.n_pred))
+    return runs, nets
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_grouped_layout_is_identical_to_bitset_layout(threads):
+    runs, nets = _grouped_vs_bitset(1024, 240, 11, threads=threads, k_max=20, k_min=8, n_conn=90, n_cells=4)
+    a, b = runs["bitset"], runs["grouped"]
+    assert nets["grouped"].n_groups > 20 and nets["grouped"].n_cols == nets["bitset"].n_cols
+    assert sum(r[2] == 0 for r in a) > 30 and sum(r[3] > 0 for r in a) > 30   # reuse and predictions happen
+    for t, (ra, rb) in enumerate(zip(a, b)):
+        assert np.array_equal(ra[0], rb[0]) and np.array_equal(ra[1], rb[1]) and ra[2:] == rb[2:], t
+    assert np.array_equal(nets["grouped"].column_bits(), nets["bitset"].column_bits())
+    n_cells = nets["bitset"].n_cells_total
+    S = {k: overlap_score(descriptors_to_csr([r[0] for r in v], n_cells)) for k, v in runs.items()}
+    assert np.array_equal(S["bitset"], S["grouped"]) and (S["bitset"][~np.eye(240, dtype=bool)] > 0).any()
+
+
+def test_grouped_layout_identical_on_the_paper_parameters():
+    """k_max 100, k_min 50, 800 connections, 32 cells, θ 0.55: masks of several
+    512-bit lines per column (unions of ~2,000 bits)."""
+    runs, nets = _grouped_vs_bitset(4096, 40, 12, k_max=100, k_min=50, n_conn=800, n_cells=32, theta=0.55)
+    assert nets["grouped"].g_lines[:nets["grouped"].n_groups].max() >= 3
+    for ra, rb in zip(runs["bitset"], runs["grouped"]):
+        assert np.array_equal(ra[0], rb[0]) and np.array_equal(ra[1], rb[1]) and ra[2:] == rb[2:]
+
+
+def test_grouped_overlap_exact_at_the_threshold():
+    """A column with exactly t − 1, t and t + 1 of its connections active (t the
+    least count with o ≥ θ) next to 40 random columns: a candidate iff ≥ t."""
+    rng = np.random.default_rng(13)
+    m = MinicolumnNetwork(2048, k_max=50, k_min=41, n_conn=200, n_cells=2)
+    m.compute(_code(rng, 2048, 512), rng)
+    sets = _columns_as_sets(m)
+    t = min_count(200, 0.55)
+    words = np.zeros(m.n_words, np.uint64)
+    for extra, expect in ((-1, False), (0, True), (1, True)):
+        x = _code(rng, 2048, 300)
+        x[sets[17]] = False
+        x[sets[17][:t + extra]] = True
+        pack_bits(x, words)
+        n = m._overlap(words)
+        assert (17 in m._cand[:n]) == expect, extra
+        ref = np.zeros(m.n_cols, np.int64)
+        nr = overlap_kernel(m.column_bits(), m.ff_count, m.n_cols, words, m.theta, ref, np.zeros(m.n_cols))
+        assert np.array_equal(m._cand[:n], ref[:nr])
+
+
+def test_grouped_state_round_trip_continues_identically():
+    rng = np.random.default_rng(14)
+    m = MinicolumnNetwork(1024, k_max=12, k_min=6, n_conn=80, n_cells=4)
+    codes = [_code(rng, 1024, 256) for _ in range(30)]
+    for x in codes[:15]:
+        m.compute(x, rng)
+    m2 = MinicolumnNetwork(1024, k_max=12, k_min=6, n_conn=80, n_cells=4, initial_columns=8)
+    m2.set_state(m.get_state())
+    r1, r2 = np.random.default_rng(3), np.random.default_rng(3)
+    for x in codes[15:] + codes[:10]:
+        assert np.array_equal(m.compute(x, r1), m2.compute(x, r2))
+    assert m2.n_groups == m.n_groups and np.array_equal(m.column_bits(), m2.column_bits())
+    with pytest.raises(ValueError, match="other layout"):
+        MinicolumnNetwork(1024, k_max=12, k_min=6, n_conn=80, n_cells=4, layout="bitset").set_state(m.get_state())
 
 
 def test_new_columns_when_too_few_are_active():
