@@ -139,6 +139,9 @@ class _Publish:
     def calls(self):
         return self.task.calls
 
+    def check(self, step, where=""):
+        self.task.check(step, where)
+
     def run(self, step, tick, check):
         if tick % self.every:
             return

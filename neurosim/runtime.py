@@ -58,12 +58,17 @@ class GroupTask:
         self.time_s += time.perf_counter() - t0
         self.calls += 1
         if check_finite:
-            for out_name, flat in self.finite:
-                if not kernels.all_finite(flat):
-                    bad = int(np.count_nonzero(~np.isfinite(flat)))
-                    raise SimulationError(f"group '{g.name}' ({g.type_name}): output '{out_name}' "
-                                          f"has {bad} NaN/infinite value(s) at step {step} "
-                                          f"(--no-check-finite to skip this check)")
+            self.check(step)
+
+    def check(self, step: int, where: str = "") -> None:
+        """Raise if an output holds NaN or infinity."""
+        g = self.group
+        for out_name, flat in self.finite:
+            if not kernels.all_finite(flat):
+                bad = int(np.count_nonzero(~np.isfinite(flat)))
+                raise SimulationError(f"group '{g.name}' ({g.type_name}): output '{out_name}' "
+                                      f"has {bad} NaN/infinite value(s) at step {step}{where} "
+                                      f"(--no-check-finite to skip this check)")
 
     @property
     def mean_us(self) -> float:
@@ -231,21 +236,30 @@ class Scheduler:
         self.run_block(self.outer, step, check_finite, tick=step)
 
     def run_block(self, block: Block, step: int, check_finite: bool, tick: int | None = None) -> None:
-        n_iter = 1 if block.name is None else block.repeat
+        inner = block.name is not None
+        n_iter = block.repeat if inner else 1
+        # Inside an inner scale the outputs are checked once, when its loop ends:
+        # checking every iteration cost ~10 % of an LPMP panorama (20 focus points)
+        check_each = check_finite and not inner
         for it in range(n_iter):
-            t = tick if block.name is None else it
+            t = it if inner else tick
             for gi, gen in enumerate(block.generations):
                 if len(gen) > 1 and block.parallel and block.parallel[gi]:
-                    self.pool.run(gen, step, t, check_finite)
+                    self.pool.run(gen, step, t, check_each)
                 else:
                     for task in gen:
-                        task.run(step, t, check_finite)
+                        task.run(step, t, check_each)
             _learn(block)
             for link in block.delayed:
                 link.shift_history()
             block.iterations += 1
             if block.until is not None and bool(block.until.flat[0]):
                 break
+        if check_finite and inner:
+            for task in block.tasks():
+                check = getattr(task, "check", None)   # group tasks (and their wrappers)
+                if check is not None:
+                    check(step, f" (end of inner scale '{block.name}', iteration {it})")
 
 
 def _parallel_safe(task) -> bool:

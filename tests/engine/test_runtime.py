@@ -187,6 +187,25 @@ def test_nan_reported(tmp_path):
     assert net.run(5) == 5
 
 
+def test_nan_in_an_inner_scale_reported_when_its_loop_ends(tmp_path):
+    """Inner scales check their groups once, at the end of the loop."""
+    text = """
+    network: t
+    scales:
+      inner_loop: {repeat: 2}
+    groups:
+      ok: {type: test.nan, params: {at: 99}}
+      n: {type: test.nan, scale: inner_loop, params: {at: 2}}
+    """
+    net = net_from(tmp_path, text)
+    with pytest.raises(SimulationError, match=r"group 'n' \(test.nan\): output 'out' has 4 NaN/infinite value\(s\) "
+                                              r"at step 2 \(end of inner scale 'inner_loop', iteration 1\)"):
+        net.run(5)
+    assert net.step_count == 2
+    net = net_from(tmp_path, text, check_finite=False)
+    assert net.run(5) == 5
+
+
 def test_end_of_data_stops_cleanly(tmp_path):
     net = net_from(tmp_path, """
     network: t
