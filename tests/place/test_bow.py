@@ -1,6 +1,8 @@
 """Bag-of-words place cells (groups/place/bow.py): hand-computed eqs. (1)-(4) of
-../shared/papers/001_396ed065013e9bba.txt, vigilance recruitment, the merging
-matrix, kernels against their numpy references, and a small whole network."""
+../shared/papers/001_396ed065013e9bba.txt, vigilance recruitment, strict vs soft
+competition, the merging matrix, the 12-snapshot landmark input (central 60 %,
+north reference), kernels against their numpy references, the networks
+(bow_places*.yaml) and the displacement behaviour in grid9 at small settings."""
 from __future__ import annotations
 
 import math
@@ -47,9 +49,12 @@ def test_what_vigilance_recruitment_sequence():
     assert h.group.active == 3                # [4,0,0,0], [0,4,0,0], then [3,0,0,0] (a = 0.75 < 0.9)
     np.testing.assert_array_equal(o["winner"], [0, 1, 0, 2, -1])
     np.testing.assert_array_equal(o["recruited"], [True, True, False, True, False])
-    np.testing.assert_allclose(o["out"][2, :2], [1.0, 1 - 8 / 4])
-    np.testing.assert_allclose(o["out"][3, :3], [0.75, 1 - 7 / 4, 1.0])
-    assert o["out"][4].sum() == 0 and o["count"][0] == 3
+    np.testing.assert_allclose(o["activity"][2, :2], [1.0, 1 - 8 / 4])
+    np.testing.assert_allclose(o["activity"][3, :3], [0.75, 1 - 7 / 4, 1.0])
+    # strict competition: only the detected landmark's neuron is left in `out`
+    np.testing.assert_allclose(o["out"][2, :3], [1.0, 0.0, 0.0])
+    np.testing.assert_allclose(o["out"][3, :3], [0.0, 0.0, 1.0])
+    assert o["out"][4].sum() == 0 and o["activity"][4].sum() == 0 and o["count"][0] == 3
     np.testing.assert_array_equal(h.group.W[:3], [[4, 0, 0, 0], [0, 4, 0, 0], [3, 0, 0, 0]])
     # the same image again: everything recognised at 1, nothing new
     h.step()
@@ -96,6 +101,61 @@ def test_what_kernel_matches_reference():
         assert n == ref[5]
 
 
+# ---------------------------------------------------- soft competition
+def test_compete_strict_and_soft_hand_computed():
+    act = np.array([[0.95, 0.80, 0.90, 0.60, 0.90],
+                    [0.50, 0.40, 0.30, 0.20, 0.10],
+                    [0.70, 0.99, 0.00, 0.00, 0.00]], np.float32)
+    winner = np.array([0, 0, -1], np.int64)
+    out = np.zeros_like(act)
+    bow.compete_kernel(act, winner, 1, 0.0, out)               # strict: the winner only
+    np.testing.assert_allclose(out, [[0.95, 0, 0, 0, 0], [0.5, 0, 0, 0, 0], [0, 0, 0, 0, 0]])
+    bow.compete_kernel(act, winner, 3, 0.7, out)               # soft: 3 best above 0.7 (tie: lower index)
+    np.testing.assert_allclose(out, [[0.95, 0, 0.9, 0, 0.9], [0, 0, 0, 0, 0], [0, 0, 0, 0, 0]])
+    bow.compete_kernel(act, winner, 3, 0.85, out)
+    np.testing.assert_allclose(out, [[0.95, 0, 0.9, 0, 0.9], [0, 0, 0, 0, 0], [0, 0, 0, 0, 0]])
+    bow.compete_kernel(act, winner, 2, 0.0, out)
+    np.testing.assert_allclose(out, [[0.95, 0, 0.9, 0, 0], [0.5, 0.4, 0, 0, 0], [0, 0, 0, 0, 0]])
+
+
+def test_compete_kernel_matches_reference():
+    rng = np.random.default_rng(5)
+    act = np.round(rng.random((20, 30)), 1).astype(np.float32)     # many ties
+    winner = np.where(rng.random(20) > 0.2, act.argmax(axis=1), -1).astype(np.int64)
+    out = np.zeros_like(act)
+    for keep in (1, 2, 4, 40):
+        for th in (0.0, 0.5, 0.85):
+            bow.compete_kernel(act, winner, keep, th, out)
+            np.testing.assert_allclose(out, bow.compete_reference(act, winner, keep, th), err_msg=f"{keep} {th}")
+
+
+def test_soft_competition_differs_from_strict():
+    """A landmark seen from a displaced position is best matched by another
+    neuron: strict feeds only that one to the matrix; soft also feeds the neuron
+    that learned it, so the place's learned entry keeps its activity."""
+    learned = np.array([[4, 2, 0, 0, 0, 0], [0, 0, 3, 3, 0, 0]], np.float32)
+    seen = np.array([[3, 2, 0, 0, 1, 0]], np.float32)        # |W0 − a| = 2 → a0 = 1 − 2/6 = 2/3
+    outs = {}
+    for comp in ("wta", "soft"):
+        h = drive(bow.BowWhat, {"competition": comp, "interpretations": 2, "threshold": 0.3}, size=4,
+                  inputs={"histograms": [learned.copy()], "learn": [np.ones(1, np.float32)]},
+                  links={"learn": {"type": "modulation"}})
+        h.step()                                              # learns neurons 0 and 1
+        h.group.W[2] = [3, 2, 0, 0, 1, 1]                     # a competitor: |W2 − a| = 1 → a2 = 5/6 wins
+        h.group.active = 3
+        h.feed("learn", np.zeros(1, np.float32))
+        h.feed("histograms", np.vstack([seen, np.zeros((1, 6), np.float32)]))
+        h.step()
+        outs[comp] = h.out["out"][0].copy()
+        assert h.out["winner"][0] == 2
+        np.testing.assert_allclose(h.out["activity"][0, :3], [2 / 3, 1 - 12 / 6, 5 / 6], rtol=1e-6)
+    np.testing.assert_allclose(outs["wta"], [0, 0, 5 / 6, 0], rtol=1e-6)
+    np.testing.assert_allclose(outs["soft"], [2 / 3, 0, 5 / 6, 0], rtol=1e-6)
+    where = np.array([[1.0, 0.2]], np.float32)
+    M = {c: bow.merge_reference(outs[c][None, :], where) for c in outs}
+    assert M["wta"][0, 0] == 0 and M["soft"][0, 0] == pytest.approx(2 / 3, rel=1e-6)
+
+
 # ----------------------------------------------------------------- where
 def test_preferred_directions_eq4():
     # X_total = 360 px, dim = 4: dist = 90, μ = 45, 135, 225, 315
@@ -136,15 +196,23 @@ def test_where_kernel_matches_reference():
 
 # ---------------------------------------------------------------- merging
 def test_merge_hand_computed():
-    what = np.array([[0.2, 0.9, 0.0],      # landmark 0 -> what neuron 1 at 0.9
+    what = np.array([[0.2, 0.9, 0.0],      # landmark 0: neurons 0 (0.2) and 1 (0.9)
                      [1.0, 0.0, 0.0],      # landmark 1 -> neuron 0 at 1
-                     [0.0, 0.5, 0.1],      # landmark 2 -> neuron 1 at 0.5 (max with landmark 0)
+                     [0.0, 0.5, 0.1],      # landmark 2: neurons 1 (0.5) and 2 (0.1)
                      [0.0, 0.0, 0.0]], np.float32)   # empty slot
     where = np.array([[1.0, 0.5], [0.0, 1.0], [0.2, 1.0], [1.0, 1.0]], np.float32)
     h = drive(bow.BowMerge, {}, inputs={"what": [what], "where": [where]})
     h.step()
-    np.testing.assert_allclose(h.out["out"], [[0.0, 1.0], [0.9, 0.5], [0.0, 0.0]])
-    np.testing.assert_allclose(h.out["out"], bow.merge_reference(what, where))
+    # every non-zero what neuron enters: M_jd = max_l what_lj · where_ld
+    np.testing.assert_allclose(h.out["out"], [[0.2, 1.0], [0.9, 0.5], [0.02, 0.1]], rtol=1e-6)
+    np.testing.assert_allclose(h.out["out"], bow.merge_reference(what, where), rtol=1e-6)
+    # after the strict competition (one neuron per landmark): the detected landmarks only
+    strict = np.zeros_like(what)
+    bow.compete_kernel(what, what.argmax(axis=1) * (what.max(axis=1) > 0) - (what.max(axis=1) <= 0), 1, 0.0,
+                       strict)
+    h2 = drive(bow.BowMerge, {}, inputs={"what": [strict], "where": [where]})
+    h2.step()
+    np.testing.assert_allclose(h2.out["out"], [[0.0, 1.0], [0.9, 0.5], [0.0, 0.0]])
     # cleared at each step without a reset link
     h.feed("what", np.zeros_like(what))
     h.step()
@@ -209,67 +277,181 @@ def test_what_where_merge_place_cell_chain():
     assert step() == pytest.approx(2 / 3, rel=1e-5)   # its entry is gone from the constellation
 
 
-def test_network_recognises_learned_place(tmp_path):
-    """networks/bow.yaml on grid9 (small panoramas): P = 1 when the place is
-    learned, high back at it (the image differs slightly with the time of the
-    frame, so not exactly 1), near zero at the opposite corner."""
+# ------------------------------------------------------- landmark input
+def test_snapshot_maps_geometry():
+    """Image s looks at panorama column s·W/S; its edges at ±fov/2; the rows of the
+    centre column are the equirectangular rows of the elevations ±atan(h/2f)."""
+    W, H, S = 1440, 240, 12
+    cols, rows, f = bow.snapshot_maps(W, H, S, 60.0, (240, 180), (-30.0, 30.0))
+    assert cols.shape == rows.shape == (S, 180, 240)
+    assert f == pytest.approx(120 / math.tan(math.radians(30)))
+    mid = (cols[:, :, 119] + cols[:, :, 120]) / 2
+    np.testing.assert_allclose(mid, np.arange(S)[:, None] * W / S + 0 * mid, atol=1e-9)
+    half = math.degrees(math.atan((120 - 0.5) / f)) * W / 360
+    assert cols[0, 90, -1] == pytest.approx(half) and cols[0, 90, 0] == pytest.approx(-half)
+    top = math.degrees(math.atan2(89.5, math.hypot(0.5, f)))
+    assert rows[0, 0, 120] == pytest.approx((30 - top) / 60 * H - 0.5, rel=1e-9)
+
+
+def test_snapshot_images_sample_the_panorama():
+    pano = np.tile(np.linspace(0, 1, 360, endpoint=False, dtype=np.float32), (60, 1))
+    ims = bow.snapshot_images(pano, 4, 40.0, (32, 24), (-30.0, 30.0))
+    assert ims.shape == (4, 24, 32)
+    # image 1 is centred on column 90 (value 0.25), increasing to the right
+    assert ims[1, 12, 15:17].mean() == pytest.approx(0.25, abs=0.01)
+    assert (np.diff(ims[1, 12]) > 0).all()
+    # image 0 straddles the wrap at column 0: values near 1 on the left, near 0 on the right
+    assert ims[0, 12, 0] > 0.9 and ims[0, 12, -1] < 0.1
+
+
+def test_image_landmarks_matches_sift_bow():
+    from groups.vision.sift_bow import assign_words, landmarks
+
+    rng = np.random.default_rng(2)
+    xy = (rng.random((80, 2)) * [200, 100]).astype(np.float32)
+    desc = rng.random((80, 128)).astype(np.float32)
+    vocab = rng.random((20, 128)).astype(np.float32)
+    a = [np.zeros((6, 20), np.float32), np.zeros(6, np.float32), np.zeros(6, np.float32), np.zeros(6, np.float32)]
+    b = [x.copy() for x in a]
+    landmarks(xy, desc, vocab, 6, 20, 3, *a)
+    bow.image_landmarks(xy, assign_words(desc, vocab), 6, 20, 3, *b)
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x, y)
+
+
+def _blob_panorama(col, W=720, H=120, half=20):
+    """A plain panorama with one textured patch centred on column ``col``."""
+    rng = np.random.default_rng(0)
+    pano = np.full((H, W), 0.5, np.float32)
+    cs = np.arange(col - half, col + half) % W
+    pano[40:80, cs] = rng.random((40, cs.size)) > 0.5
+    return pano
+
+
+@pytest.mark.parametrize("col", [0, 150])
+def test_bow_landmarks_central_part_and_north_reference(col, tmp_path):
+    """S = 12 images of 61°, one every 30°: a patch centred on a snapshot's axis
+    (column 0 = north) is outside the central 60 % of its neighbours, so all its
+    landmarks come from that snapshot, with α ≈ its column; a patch 15° off the
+    axes (column 150 of 720 = 75°) is central in two overlapping images."""
     pytest.importorskip("cv2")
-    import groups  # noqa: F401
-    from neurosim import GROUPS
+    vocab = np.random.default_rng(0).random((30, 128), dtype=np.float32) * 100
+    np.save(tmp_path / "v.npy", vocab)
+    h = drive(bow.BowLandmarks, {"vocabulary_file": str(tmp_path / "v.npy"), "n_words": 30,
+                                 "image_size": [120, 90], "n_landmarks": 4},
+              inputs={"image": [_blob_panorama(col)]})
+    h.step()
+    o = h.out
+    v = o["count"] > 0
+    assert v.sum() >= 2 and o["histograms"].shape == (48, 30)
+    assert (o["histograms"][~v] == 0).all() and (o["histograms"][v].sum(axis=1) == o["count"][v]).all()
+    d = np.abs(o["x"][v] - col) % 720
+    assert (np.minimum(d, 720 - d) < 25).all(), o["x"][v]
+    snaps = set(o["snapshot"][v].tolist())
+    assert snaps == ({0} if col == 0 else {2, 3}), snaps
+    if col:
+        return
+    # without the central filter, the neighbours' views of the patch's edges come in too
+    h2 = drive(bow.BowLandmarks, {"vocabulary_file": str(tmp_path / "v.npy"), "n_words": 30,
+                                  "image_size": [120, 90], "n_landmarks": 4, "centre": 1.0},
+               inputs={"image": [_blob_panorama(col)]})
+    h2.step()
+    assert len(set(h2.out["snapshot"][h2.out["count"] > 0].tolist())) > len(snaps)
+
+
+# -------------------------------------------------------------- networks
+NETS = ("bow_places.yaml", "bow_places_soft.yaml", "bow_places_diffusion.yaml", "bow_places_soft_rho.yaml")
+
+
+@pytest.mark.parametrize("name", NETS)
+def test_networks_build(name, tmp_path):
+    """The base and its variants validate and build (with a vocabulary file, so
+    that no template images are needed); the variants change what they say."""
+    pytest.importorskip("cv2")
     from neurosim.network import build
     from neurosim.spec import load_spec
-    from neurosim.testing import make_group
-    from PIL import Image
 
-    tpl = tmp_path / "templates"
-    tpl.mkdir()
-    for i, pose in enumerate(([0.6, 0.6, 0.0], [1.9, 1.9, 90.0], [1.2, 0.9, 45.0])):
-        g = make_group(GROUPS.get("io.panorama"), {"world": "grid9", "width": 720, "height": 120,
-                                                   "frame": "world", "pose": pose}, {})
-        g.step()
-        Image.fromarray((g.out["image"] * 255).astype(np.uint8)).save(tpl / f"t{i}.png")
-    pts = [[0.5, 0.5], [2.0, 2.0], [0.5, 0.5]]
-    spec = load_spec(ROOT / "networks" / "bow.yaml",
-                     {"width": 720, "height": 120, "n_words": 50, "templates": str(tpl),
-                      "vocabulary": str(tmp_path / "v.npy"), "where_sigma": 20.0,
-                      "groups.robot.params.trajectory": "route", "groups.robot.params.points": pts,
-                      "groups.robot.params.step": 10.0, "groups.robot.params.turn_rate": 36000.0},
-                     record=[])
+    np.save(tmp_path / "v.npy", np.random.default_rng(0).random((100, 128), dtype=np.float32))
+    spec = load_spec(ROOT / "networks" / name, {"vocabulary": str(tmp_path / "v.npy")}, record=[])
     net = build(spec, seed=0)
-    assert (tmp_path / "v.npy").exists()
-    P, pos = [], []
-    for _ in range(net.default_steps()):
-        net.step()
-        P.append(float(net.groups["ec"].out["out"][0]))
-        pos.append(net.groups["robot"].out["pose"][:2].copy())
-    pos = np.array(pos)
-    back = [i for i in range(1, len(P)) if np.hypot(*(pos[i] - [0.5, 0.5])) < 1e-6]
-    other = [i for i in range(len(P)) if np.hypot(*(pos[i] - [2.0, 2.0])) < 1e-6]
-    assert net.groups["ec"].active == 1 and net.groups["what"].active > 3
-    assert P[0] == pytest.approx(1.0)
-    assert back and min(P[i] for i in back) > 0.5
-    assert max(P[i] for i in other) < 0.2
+    try:
+        what, where = spec.groups["what"].params, spec.groups["where"].params
+        assert spec.groups["bow"].type == "place.bow_landmarks"
+        assert spec.groups["bow"].params["snapshots"] == 12 and spec.groups["bow"].params["centre"] == 0.6
+        assert net.groups["bow"].out["histograms"].shape == (120, 100)
+        if "soft" in name:
+            assert what["competition"] == "soft" and what["interpretations"] == 4 and what["threshold"] > 0
+        else:
+            assert what["competition"] == "wta"
+        assert spec.groups["ec"].params["rho_l"] == (0.5 if name == "bow_places_soft_rho.yaml" else 1.0)
+        assert where["sigma"] == (120.0 if name == "bow_places_diffusion.yaml" else 40.0)
+    finally:
+        net.close()
 
 
-def test_bow_tests_script_quick(tmp_path):
-    """scripts/bow_tests.py --quick: test #1 (P = 1 back at the learned place,
-    falling with the distance), test #2 (the nine places recognised), test #3."""
-    pytest.importorskip("cv2")
+def _script():
     import importlib.util
-    import json
 
-    spec = importlib.util.spec_from_file_location("bow_tests", ROOT / "scripts" / "bow_tests.py")
+    spec = importlib.util.spec_from_file_location("bow_places", ROOT / "scripts" / "bow_places.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    res = mod.main(["--quick", "--out", str(tmp_path)])
+    return mod
+
+
+SMALL = {"width": 720, "height": 120, "image_size": [120, 90], "n_words": 50}
+
+
+def test_displacement_strict_falls_soft_holds_better(tmp_path):
+    """grid9 at small settings, three places learned (p1, p5, p9): back at a place
+    its cell is at 1 and wins; displaced by 10 cm the paper's strict model keeps
+    the right winner but its cell falls far below 1 (the paper's stated
+    weakness); soft competition keeps more of it, and soft + ρ_L = 0.5 more still."""
+    pytest.importorskip("cv2")
+    bp = _script()
+    from groups.io.world.description import load_world
+
+    base = {**bp.load_spec(bp.BASE, record=[]).params, **SMALL}
+    tpl = tmp_path / "templates"
+    bp.render_templates(tpl, 3, base)
+    common = {**SMALL, "vocabulary": str(tmp_path / "v.npy"), "templates": str(tpl)}
+    w = load_world("grid9").places
+    places = {k: tuple(w[k]) for k in ("p1", "p5", "p9")}
+    variants = {"strict": ("bow_places.yaml", {}), "soft": ("bow_places_soft.yaml", {}),
+                "soft_rho": ("bow_places_soft_rho.yaml", {})}
+    res, mats = bp.test2(common, variants, places, [0.1], 2, 0.5)
+    r = res["variants"]
+    for v in variants:
+        assert r[v]["recognition_rate_exact"] == 1.0
+        np.testing.assert_allclose(np.diag(mats[v]), 1.0, atol=0.05)
+    own = {v: r[v]["displacement"]["0.100"]["mean_own_activity"] for v in variants}
+    assert own["strict"] < 0.7, own
+    assert own["soft"] > own["strict"] + 0.05, own
+    assert own["soft_rho"] > own["soft"], own
+    assert r["strict"]["displacement"]["0.100"]["recognition_rate"] >= 0.5
+
+
+@pytest.mark.slow
+def test_bow_places_script_quick(tmp_path):
+    """scripts/bow_places.py --quick: test #1 (P = 1 back at the learned place,
+    falling with the distance), test #2 (the nine places recognised; the own
+    cell falls with the displacement, less with soft competition), test #3."""
+    pytest.importorskip("cv2")
+    import json
+
+    res = _script().main(["--quick", "--out", str(tmp_path)])
     assert json.loads((tmp_path / "results.json").read_text())["quick"] is True
-    assert (tmp_path / "bow_tests.png").stat().st_size > 0
-    t1 = res["test1"]
+    for f in ("test1_maps.png", "test2_places.png", "displacement.png", "test3_incremental.png"):
+        assert (tmp_path / f).stat().st_size > 0
+    t1 = res["test1"]["variants"]["strict"]
     assert t1["activity_at_learned"] == pytest.approx(1.0)
     assert t1["max_elsewhere"] < 0.9 and t1["corr_activity_distance"] < -0.3
-    t2 = res["test2"]["winner_sigma30"]
-    assert t2["recognition_rate_exact"] >= 8 / 9
-    own = np.array(t2["activity_matrix_exact"])
-    assert (own.diagonal()[:, None] >= own).all(axis=1).mean() >= 8 / 9
-    # vigilance recruits several places along the route, but not one per frame
-    assert 2 <= res["test3"]["n_places"] < res["test3"]["frames"], res["test3"]
+    t2 = res["test2"]["variants"]
+    for v in t2:
+        assert t2[v]["recognition_rate_exact"] >= 8 / 9
+    s, f = t2["strict"]["displacement"], t2["soft"]["displacement"]
+    assert s["0.005"]["mean_own_activity"] < 0.8 and s["0.050"]["mean_own_activity"] < 0.6
+    assert all(f[d]["mean_own_activity"] > s[d]["mean_own_activity"] for d in s)
+    r = t2["soft_rho_l_0.5"]["displacement"]
+    assert r["0.050"]["mean_own_activity"] > f["0.050"]["mean_own_activity"]
+    t3 = res["test3"]
+    assert 2 <= t3["variants"]["strict"]["n_places"] < t3["frames"], t3
