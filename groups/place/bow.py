@@ -21,8 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..vision.sift_bow import (SiftBagOfWords, assign_words, kmeans_2d_kernel, kmeans_pp_init,
-                               landmark_histograms_kernel, sift_features)
+from ..vision.sift_bow import SiftBagOfWords, assign_words, landmarks, sift_features
 from neurosim import BuildError, Group, Input, Param, Port, register_group
 
 
@@ -492,28 +491,7 @@ def image_landmarks(xy, words, k, n_iter, seed, hist, x, y, count) -> None:
     """The landmarks of one image from its key-points ``xy`` (n, 2) and their words:
     ``vision.sift_bow.landmarks`` with the words given (k-means++ seeded by
     ``seed``, Lloyd on the positions, word histograms, left to right, empty last)."""
-    hist[:] = 0.0
-    x[:] = 0.0
-    y[:] = 0.0
-    count[:] = 0.0
-    n = xy.shape[0]
-    if n == 0:
-        return
-    kk = min(k, n)
-    xy64 = np.asarray(xy, np.float64)
-    centres = xy64[kmeans_pp_init(xy64, kk, np.random.default_rng(seed))].copy()
-    labels = np.full(n, -1, np.int32)
-    kmeans_2d_kernel(xy64, centres, n_iter, labels)
-    h = np.zeros((kk, hist.shape[1]), np.float32)
-    c = np.zeros(kk, np.float32)
-    landmark_histograms_kernel(words, labels, h, c)
-    cx = np.divide(np.bincount(labels, weights=xy64[:, 0], minlength=kk), c, out=np.zeros(kk), where=c > 0)
-    cy = np.divide(np.bincount(labels, weights=xy64[:, 1], minlength=kk), c, out=np.zeros(kk), where=c > 0)
-    order = np.lexsort((cx, c == 0))
-    hist[:kk] = h[order]
-    x[:kk] = cx[order]
-    y[:kk] = cy[order]
-    count[:kk] = c[order]
+    landmarks(xy, None, None, k, n_iter, seed, hist, x, y, count, words=words)
 
 
 @register_group("place.bow_landmarks")

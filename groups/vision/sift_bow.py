@@ -357,8 +357,9 @@ class SiftBagOfWords(Group):
         return {"vocabulary_file": str(path)}
 
 
-def landmarks(xy, desc, vocab, k, n_iter, seed, hist, x, y, count, vocab_sq=None) -> None:
-    """Fill the landmark outputs of one image (see :class:`SiftBagOfWords`)."""
+def landmarks(xy, desc, vocab, k, n_iter, seed, hist, x, y, count, vocab_sq=None, words=None) -> None:
+    """Fill the landmark outputs of one image (see :class:`SiftBagOfWords`);
+    ``words``: the key-points' words when already known (``desc``, ``vocab`` unused)."""
     hist[:] = 0.0
     x[:] = 0.0
     y[:] = 0.0
@@ -366,13 +367,14 @@ def landmarks(xy, desc, vocab, k, n_iter, seed, hist, x, y, count, vocab_sq=None
     n = xy.shape[0]
     if n == 0:
         return
-    words = assign_words(desc, vocab, vocab_sq)
+    if words is None:
+        words = assign_words(desc, vocab, vocab_sq)
     kk = min(k, n)
     xy64 = np.asarray(xy, np.float64)
     centres = xy64[kmeans_pp_init(xy64, kk, np.random.default_rng(seed))].copy()
     labels = np.full(n, -1, np.int32)
     kmeans_2d_kernel(xy64, centres, n_iter, labels)
-    h = np.zeros((kk, vocab.shape[0]), np.float32)
+    h = np.zeros((kk, hist.shape[1]), np.float32)
     c = np.zeros(kk, np.float32)
     landmark_histograms_kernel(words, labels, h, c)
     sx = np.bincount(labels, weights=xy64[:, 0], minlength=kk)
