@@ -41,7 +41,7 @@ scales:
 groups:
   robot:    {type: io.robot, params: {world: "${world}", trajectory: line, step: "${step}"}}
   camera:   {type: io.panorama, params: {world: "${world}", width: "${width}", height: "${height}"}}
-  gradient: {type: vision.deriche_gradient, params: {alpha: "${alpha}"}}
+  gradient: {type: vision.deriche_gradient, params: {alpha: "${alpha}", orientation: false}}  # only the magnitude is read
   learn:    {type: place.learn_signal, params: {steps: "${learn_steps}"}}
   focus:
     type: vision.dog_focus_points

@@ -37,7 +37,7 @@ params:
 groups:
   robot: {params: {step: '${step}', trajectory: line, world: '${world}'}, type: io.robot}
   camera: {params: {height: '${height}', width: '${width}', world: '${world}'}, type: io.panorama}
-  gradient: {params: {alpha: '${alpha}'}, type: vision.deriche_gradient}
+  gradient: {params: {alpha: '${alpha}', orientation: false}, type: vision.deriche_gradient}
   learn: {params: {steps: '${learn_steps}'}, type: place.learn_signal}
   focus: {params: {border: 20, inhibition_radius: '${radius}', n_points: '${n_points}', sigma1: '${dog_sigma1}', sigma2: '${dog_sigma2}', size: '${dog_size}'}, type: vision.dog_focus_points}
   views: {params: {radius: '${radius}', size: '${view}'}, type: vision.log_polar_views}

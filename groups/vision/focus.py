@@ -66,8 +66,240 @@ def _dog_row_h(src, g1, g2, wrap, prow, a, b):
 
 
 @njit(nogil=True, cache=True, error_model="numpy", fastmath={"contract"})
+def _dog_row_h7(src, g1, g2, wrap, prow, a, b):
+    """:func:`_dog_row_h` for 15-tap windows (R = 7, Tab. 1) with every tap in one
+    sweep of the row (the same operations in the same order: bit-identical)."""
+    w = src.size
+    r = 7
+    mid = prow[r:r + w]
+    for j in range(w):
+        mid[j] = src[j]
+    for k in range(r):
+        prow[k] = src[(k - r) % w] if wrap else src[0]
+        prow[r + w + k] = src[k % w] if wrap else src[w - 1]
+    c1 = g1[r]
+    c2 = g2[r]
+    zero = np.float32(0.0)
+    lo0 = prow[0:0 + w]
+    hi0 = prow[14:14 + w]
+    p0 = g1[0]
+    q0 = g2[0]
+    lo1 = prow[1:1 + w]
+    hi1 = prow[13:13 + w]
+    p1 = g1[1]
+    q1 = g2[1]
+    lo2 = prow[2:2 + w]
+    hi2 = prow[12:12 + w]
+    p2 = g1[2]
+    q2 = g2[2]
+    lo3 = prow[3:3 + w]
+    hi3 = prow[11:11 + w]
+    p3 = g1[3]
+    q3 = g2[3]
+    lo4 = prow[4:4 + w]
+    hi4 = prow[10:10 + w]
+    p4 = g1[4]
+    q4 = g2[4]
+    lo5 = prow[5:5 + w]
+    hi5 = prow[9:9 + w]
+    p5 = g1[5]
+    q5 = g2[5]
+    lo6 = prow[6:6 + w]
+    hi6 = prow[8:8 + w]
+    p6 = g1[6]
+    q6 = g2[6]
+    for j in range(w):
+        # 0 + c·m: the centre product is rounded on its own (an fma with 0), as
+        # when the generic loop stores it, so that the next tap does not fuse with it
+        x = zero + c1 * mid[j]
+        y = zero + c2 * mid[j]
+        s = lo0[j] + hi0[j]
+        x += p0 * s
+        y += q0 * s
+        s = lo1[j] + hi1[j]
+        x += p1 * s
+        y += q1 * s
+        s = lo2[j] + hi2[j]
+        x += p2 * s
+        y += q2 * s
+        s = lo3[j] + hi3[j]
+        x += p3 * s
+        y += q3 * s
+        s = lo4[j] + hi4[j]
+        x += p4 * s
+        y += q4 * s
+        s = lo5[j] + hi5[j]
+        x += p5 * s
+        y += q5 * s
+        s = lo6[j] + hi6[j]
+        x += p6 * s
+        y += q6 * s
+        a[j] = x
+        b[j] = y
+
+
+@njit(nogil=True, cache=True, error_model="numpy", fastmath={"contract"})
+def _dog_row_v7(t1, t2, g1, g2, i, h, o):
+    """Output row i of :func:`dog_kernel` for 15-tap windows (R = 7) in one sweep,
+    accumulating in registers the same terms in the same order as the generic
+    loop (two tap pairs of G_σ1, then of G_σ2, …): bit-identical."""
+    r = 7
+    n = 15
+    w = o.size
+    a = t1[i % n]
+    b = t2[i % n]
+    c1 = g1[r]
+    c2 = g2[r]
+    u0 = max(i - r + 0, 0) % n
+    d0 = min(i + r - 0, h - 1) % n
+    au0 = t1[u0]
+    ad0 = t1[d0]
+    bu0 = t2[u0]
+    bd0 = t2[d0]
+    p0 = g1[0]
+    q0 = g2[0]
+    u1 = max(i - r + 1, 0) % n
+    d1 = min(i + r - 1, h - 1) % n
+    au1 = t1[u1]
+    ad1 = t1[d1]
+    bu1 = t2[u1]
+    bd1 = t2[d1]
+    p1 = g1[1]
+    q1 = g2[1]
+    u2 = max(i - r + 2, 0) % n
+    d2 = min(i + r - 2, h - 1) % n
+    au2 = t1[u2]
+    ad2 = t1[d2]
+    bu2 = t2[u2]
+    bd2 = t2[d2]
+    p2 = g1[2]
+    q2 = g2[2]
+    u3 = max(i - r + 3, 0) % n
+    d3 = min(i + r - 3, h - 1) % n
+    au3 = t1[u3]
+    ad3 = t1[d3]
+    bu3 = t2[u3]
+    bd3 = t2[d3]
+    p3 = g1[3]
+    q3 = g2[3]
+    u4 = max(i - r + 4, 0) % n
+    d4 = min(i + r - 4, h - 1) % n
+    au4 = t1[u4]
+    ad4 = t1[d4]
+    bu4 = t2[u4]
+    bd4 = t2[d4]
+    p4 = g1[4]
+    q4 = g2[4]
+    u5 = max(i - r + 5, 0) % n
+    d5 = min(i + r - 5, h - 1) % n
+    au5 = t1[u5]
+    ad5 = t1[d5]
+    bu5 = t2[u5]
+    bd5 = t2[d5]
+    p5 = g1[5]
+    q5 = g2[5]
+    u6 = max(i - r + 6, 0) % n
+    d6 = min(i + r - 6, h - 1) % n
+    au6 = t1[u6]
+    ad6 = t1[d6]
+    bu6 = t2[u6]
+    bd6 = t2[d6]
+    p6 = g1[6]
+    q6 = g2[6]
+    for j in range(w):
+        x = c1 * a[j] - c2 * b[j]
+        x += p0 * (au0[j] + ad0[j]) + p1 * (au1[j] + ad1[j])
+        x -= q0 * (bu0[j] + bd0[j]) + q1 * (bu1[j] + bd1[j])
+        x += p2 * (au2[j] + ad2[j]) + p3 * (au3[j] + ad3[j])
+        x -= q2 * (bu2[j] + bd2[j]) + q3 * (bu3[j] + bd3[j])
+        x += p4 * (au4[j] + ad4[j]) + p5 * (au5[j] + ad5[j])
+        x -= q4 * (bu4[j] + bd4[j]) + q5 * (bu5[j] + bd5[j])
+        x += p6 * (au6[j] + ad6[j]) - q6 * (bu6[j] + bd6[j])
+        o[j] = x
+
+
+@njit(nogil=True, cache=True, error_model="numpy", fastmath={"contract"})
 def dog_kernel(img, g1, g2, wrap, out, t1, t2, prow, i0, i1):
     """out[i0:i1] = (G_σ1 ∗ img − G_σ2 ∗ img)[i0:i1] with the separable windows
+    g1, g2 (same odd length 2R + 1); along x the rows wrap (``wrap``) or are
+    edge-replicated, along y edge-replicated. Rows outside [i0, i1) are set to 0.
+
+    Streaming: the horizontal results of image row y live in row y mod (2R + 1)
+    of the ring buffers ``t1``, ``t2`` ((2R + 1, W)) and each row is filtered once,
+    just before the first output row that needs it, so the working set stays in
+    L2. ``prow``: (W + 2R,) scratch. 15-tap windows (Tab. 1) take one sweep per
+    row and pass (:func:`_dog_row_h7`, :func:`_dog_row_v7`: every tap accumulated
+    in registers, the same operations in the same order as the generic loops)."""
+    h, w = img.shape
+    n = g1.size
+    r = n // 2
+    for i in range(h):
+        if i < i0 or i >= i1:
+            o = out[i]
+            for j in range(w):
+                o[j] = 0.0
+    done = max(i0 - r, 0) - 1               # last image row filtered horizontally
+    for i in range(i0, i1):
+        need = min(i + r, h - 1)
+        while done < need:
+            done += 1
+            if n == 15:
+                _dog_row_h7(img[done], g1, g2, wrap, prow, t1[done % n], t2[done % n])
+            else:
+                _dog_row_h(img[done], g1, g2, wrap, prow, t1[done % n], t2[done % n])
+        o = out[i]
+        if n == 15:
+            _dog_row_v7(t1, t2, g1, g2, i, h, o)
+            continue
+        c1 = g1[r]
+        c2 = g2[r]
+        a = t1[i % n]
+        b = t2[i % n]
+        for j in range(w):
+            o[j] = c1 * a[j] - c2 * b[j]
+        # two pairs of rows per sweep of the output row (fewer read-modify-writes)
+        k = 0
+        while k + 1 < r:
+            up = max(i - r + k, 0) % n
+            dn = min(i + r - k, h - 1) % n
+            up2 = max(i - r + k + 1, 0) % n
+            dn2 = min(i + r - k - 1, h - 1) % n
+            c1 = g1[k]
+            c2 = g2[k]
+            e1 = g1[k + 1]
+            e2 = g2[k + 1]
+            au = t1[up]
+            ad = t1[dn]
+            au2 = t1[up2]
+            ad2 = t1[dn2]
+            for j in range(w):
+                o[j] += c1 * (au[j] + ad[j]) + e1 * (au2[j] + ad2[j])
+            bu = t2[up]
+            bd = t2[dn]
+            bu2 = t2[up2]
+            bd2 = t2[dn2]
+            for j in range(w):
+                o[j] -= c2 * (bu[j] + bd[j]) + e2 * (bu2[j] + bd2[j])
+            k += 2
+        if k < r:
+            up = max(i - r + k, 0) % n
+            dn = min(i + r - k, h - 1) % n
+            c1 = g1[k]
+            c2 = g2[k]
+            au = t1[up]
+            ad = t1[dn]
+            bu = t2[up]
+            bd = t2[dn]
+            for j in range(w):
+                o[j] += c1 * (au[j] + ad[j]) - c2 * (bu[j] + bd[j])
+
+
+@njit(nogil=True, cache=True, error_model="numpy", fastmath={"contract"})
+def dog_kernel_previous(img, g1, g2, wrap, out, t1, t2, prow, i0, i1):
+    """The generic kernel before the 15-tap fast path of :func:`dog_kernel` (kept
+    as the tests' bit-exact reference).
+
+    out[i0:i1] = (G_σ1 ∗ img − G_σ2 ∗ img)[i0:i1] with the separable windows
     g1, g2 (same odd length 2R + 1); along x the rows wrap (``wrap``) or are
     edge-replicated, along y edge-replicated. Rows outside [i0, i1) are set to 0.
 

@@ -57,6 +57,29 @@ def test_dog_matches_reference(shape, wrap, sigmas):
     assert not out[:i0].any() and not out[i1:].any()
 
 
+@pytest.mark.parametrize("shape", [(240, 1500), (41, 97), (3, 5), (16, 9)])
+@pytest.mark.parametrize("wrap", [False, True])
+@pytest.mark.parametrize("sigmas", [(3.0, 4.0, 15), (1.0, 2.0, 5)])
+def test_dog_kernel_is_bit_identical_to_the_previous_kernel(shape, wrap, sigmas):
+    """The 15-tap fast path (one sweep per row, taps accumulated in registers)
+    gives exactly the values of the generic loops it replaced, whole image and
+    a band of rows (the LPMP 1500×240 case included); other sizes keep the
+    generic path."""
+    s1, s2, size = sigmas
+    rng = np.random.default_rng(3)
+    img = (rng.random(shape, dtype=np.float32) ** 3).astype(np.float32)
+    g1, g2 = F.gaussian_window(s1, size), F.gaussian_window(s2, size)
+    r = g1.size // 2
+    ring = (2 * r + 1, shape[1])
+    for i0, i1 in ((0, shape[0]), (min(19, shape[0] // 3), max(shape[0] - 19, shape[0] - shape[0] // 4))):
+        got, want = np.full(shape, 7.0, np.float32), np.full(shape, -7.0, np.float32)
+        for fn, out in ((F.dog_kernel, got), (F.dog_kernel_previous, want)):
+            scratch = (np.zeros(ring, np.float32), np.zeros(ring, np.float32),
+                       np.zeros(shape[1] + 2 * r, np.float32))
+            fn(img, g1, g2, wrap, out, *scratch, i0, i1)
+        assert np.array_equal(got, want), (i0, i1, float(np.abs(got - want).max()))
+
+
 @pytest.mark.parametrize("wrap", [False, True])
 @pytest.mark.parametrize("border", [0, 3, 10])
 @pytest.mark.parametrize("radius", [0.0, 5.0, 12.5])
