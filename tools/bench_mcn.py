@@ -1,12 +1,25 @@
 """Benchmarks of the minicolumn network and the grid-cell network
 (``python tools/bench.py mcn --json [--quick]``, or ``python tools/bench_mcn.py``).
 
-MCN: frames/s while learning, measured around frame 100, 700, 1,000, 2,000 and
-(full run) 5,000 of one long run on the paper's parameters (k_max 100, k_min 50,
-800 connections, 32 cells, θ 0.55) with 8,192-bit sLSBH-like inputs (2,048 bits
-set). The inputs are random codes — the worst case: every frame is new and
-creates k_min = 50 minicolumns and 50 × 50 PLCs — so the frame count is also
-the growth of the network (250,000 columns at 5,000 frames). Memory: bytes of
+MCN, worst case (``mcn_fps_at_N``): frames/s while learning, measured around
+frame 100, 700, 1,000, 2,000 and (full run) 5,000 of one long run on the
+paper's parameters (k_max 100, k_min 50, 800 connections, 32 cells, θ 0.55)
+with 8,192-bit sLSBH-like inputs (2,048 bits set). These inputs are *random*
+codes — the worst case: every frame is new and creates k_min = 50 minicolumns
+and 50 × 50 PLCs — so the frame count is also the growth of the network
+(250,000 columns at 5,000 frames).
+
+MCN, real data (``mcn_real_fps_at_N``, ``mcn_real_columns_at_N``): the same
+network learning on the input of the Nordland evaluation (``networks/mcn.yaml``:
+frame → 32×16 patch-normalised template → sLSBH, m = 4,096: 8,192 bits, 2,048
+set). Only summer and winter exist (1,788 frames each), so the sequence is
+summer, winter, then summer again (a second lap of the route, which the MCN
+mostly recognises) up to 5,000 frames (2,000 with ``--quick``). The codes are
+computed before timing (the timed part is ``MinicolumnNetwork.compute`` only);
+``mcn_real_created_<phase>`` counts the columns created in each lap. At the last
+mark the overlap step is also timed in the other layouts on the real network
+(``mcn_real_overlap_ms_<layout>_at_N``). Without the data folder the real keys
+are absent and ``mcn_real_skipped`` names the path looked for. Memory: bytes of
 the connection arrays and the process RSS (``mcn_rss_mb`` resident with the
 network at its last mark, before the layout comparisons; ``mcn_peak_rss_mb``
 the peak, which includes the input-space bitsets and inverted index built for
@@ -44,6 +57,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from groups.entorhinal.attractor import GridCellNetwork, _fft, separable_convolve  # noqa: E402
 from groups.neocortex.mcn import MinicolumnNetwork, overlap_kernel, pack_bits  # noqa: E402
 from numba import njit  # noqa: E402
+from neurosim.data import data_root  # noqa: E402
 
 
 def _rss_mb() -> float:
@@ -225,6 +239,67 @@ def bench_mcn(marks, window=30, layouts_at=1000) -> dict:
     return out
 
 
+def nordland_codes(season: str, span: tuple[int, int] | None = None) -> np.ndarray:
+    """The sLSBH codes (frames × 8,192 bool) of one Nordland season (all its
+    frames, or those of ``span`` = (start, stop)) exactly as the evaluation feeds the MCN
+    (``networks/mcn.yaml``; the MCN group there is kept idle with k_min = 0, so
+    this costs only the front end)."""
+    from neurosim.network import build
+    from neurosim.spec import load_spec
+    root = Path(__file__).resolve().parents[1]
+    ov = {"season": season, "groups.mcn.params.k_min": 0}
+    if span is not None:
+        ov["groups.frames.params.range"] = [int(span[0]), int(span[1])]
+    net = build(load_spec(root / "networks/mcn.yaml", ov), seed=0)
+    codes = []
+    try:
+        net.run(net.default_steps(), on_step=lambda _: codes.append(net.groups["code"].out["out"].reshape(-1).copy()))
+    finally:
+        net.close()
+    return np.array(codes, bool)
+
+
+def bench_mcn_real(marks, window=30) -> dict:
+    """Frames/s and columns of the MCN learning on Nordland sLSBH codes
+    (summer, winter, summer again), codes precomputed; see the module docstring."""
+    root = data_root(required=False)
+    if root is None or not (root / "nordland" / "summer").is_dir() or not (root / "nordland" / "winter").is_dir():
+        where = root / "nordland" if root is not None else "$NEUROSIM_DATA or ../shared/data"
+        return {"mcn_real_skipped": f"Nordland frames not found under {where}"}
+    seasons = {s: nordland_codes(s) for s in ("summer", "winter")}
+    laps = [("summer", seasons["summer"]), ("winter", seasons["winter"]), ("summer_again", seasons["summer"])]
+    n = marks[-1]
+    X = np.concatenate([c for _, c in laps])
+    while X.shape[0] < n + 1:                  # more laps if the marks ask for them
+        X = np.concatenate([X, seasons["summer"]])
+    X = X[:n + 1]
+    bounds = np.cumsum([0] + [c.shape[0] for _, c in laps])
+    out = {"mcn_real_frames": n, "mcn_real_laps": "summer, winter, summer again",
+           "mcn_real_code_bits_set": int(np.median(X.sum(1)))}
+    m = MinicolumnNetwork(X.shape[1])
+    rng = np.random.default_rng(0)
+    times = np.zeros(n)
+    created = np.zeros(n, np.int64)
+    for t in range(n):
+        t0 = time.perf_counter()
+        m.compute(X[t], rng)
+        times[t] = time.perf_counter() - t0
+        created[t] = m.n_new
+        if t + 1 in marks:
+            out[f"mcn_real_fps_at_{t + 1}"] = 1.0 / float(np.median(times[max(1, t + 1 - window):t + 1]))
+            out[f"mcn_real_columns_at_{t + 1}"] = int(m.n_cols)
+    for k, (name, _) in enumerate(laps):
+        a, b = min(bounds[k], n), min(bounds[k + 1], n)
+        if b > a:
+            out[f"mcn_real_created_{name}"] = int(created[a:b].sum())
+            out[f"mcn_real_frames_creating_share_{name}"] = float((created[a:b] > 0).mean())
+    lay = bench_overlap_layouts(m, X[n], inverted=False)
+    for k in ("grouped", "grouped_2threads", "bitset"):
+        out[f"mcn_real_overlap_ms_{k}_at_{n}"] = lay[k]
+    out[f"mcn_real_candidates_at_{n}"] = lay["candidates"]
+    return out
+
+
 def _median_ms(fn, repeats, rounds=3):
     """Median over ``rounds`` of the per-call median of ``repeats`` calls (ms):
     the machine is shared, single timings are noisy."""
@@ -306,6 +381,7 @@ def run(quick: bool = False) -> dict:
     marks = [100, 700, 1000, 2000] if quick else [100, 700, 1000, 2000, 5000]
     out = bench_gcn(100 if quick else 300)
     out.update(bench_mcn(marks))
+    out.update(bench_mcn_real([1000, 2000] if quick else [1000, 2000, 3000, 4000, 5000]))
     return out
 
 

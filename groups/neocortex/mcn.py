@@ -44,7 +44,15 @@ linear in the columns and connections learned):
   columns connected to it) was 6× slower than the bitsets: with 25 %-dense
   codes every active bit reaches ~n_conn/|I| ≈ 10 % of all columns (Σ fan-out
   ≈ 200 scattered increments per column per frame). A fixed-width uint16 index
-  array would be 1,600 B per column, more than the bitset. No exact layout is
+  array would be 1,600 B per column, more than the bitset. Also measured
+  (exact, identical candidates, same run, loaded box; not kept): a transposed
+  "bit-sliced" group layout — per bit of U_g a 64-bit mask of the group's
+  columns, counted for all columns at once by carry-save adders, no PEXT —
+  0.8× the speed of the grouped kernel on Nordland codes and 1.0× on random
+  ones (the group is read until its *last* column is ruled out, and 16 KiB
+  per group instead of 12.8); converting U_g ∩ I by a gather from a byte
+  vector of the input through a stored index list of U_g: 0.93× the software
+  PEXT; a pruning test every half line: 0.85×. No exact layout is
   flat in the column count on dense random codes: every column must be read
   far enough to rule it out, so the step stays linear in the columns;
 - PLCs: an edge pool ``plc_dst``/``plc_next`` chained from ``plc_head[cell]``

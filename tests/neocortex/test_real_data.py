@@ -78,3 +78,26 @@ def test_grid_cells_integrate_the_tuc_odometry(shared_data):
     # (~0.01° per 10 Hz row here), so the packet ends closer to the ground truth
     # than dead reckoning of the same odometry (0.7 m vs 3.3 m after 48 m)
     assert np.hypot(*(track[-1] - gt[-1, :2])) <= np.hypot(*(dr[-1] - gt[-1, :2])) + 0.5
+
+
+@pytest.mark.data
+def test_bench_real_codes_are_the_evaluation_input(shared_data):
+    """tools/bench_mcn.py's real-data MCN bench feeds the codes the evaluation's
+    networks/mcn.yaml feeds its MCN: 40 summer frames (from frame 200, past the
+    black frames of the start), computed by the
+    bench (MCN idle) and by the network with its MCN learning, are identical
+    sLSBH codes (2,048 of 8,192 bits set, not all the same frame)."""
+    import sys
+    sys.path.insert(0, str(ROOT / "tools"))
+    from bench_mcn import nordland_codes
+    n = 40
+    got = nordland_codes("summer", (200, 200 + n))
+    net = build(load_spec(ROOT / "networks/mcn.yaml", {"groups.frames.params.range": [200, 200 + n]}), seed=0)
+    ref = []
+    net.run(n, on_step=lambda _: ref.append(net.groups["code"].out["out"].reshape(-1).copy()))
+    net.close()
+    ref = np.array(ref)
+    assert got.shape == (n, 8192) and got.dtype == bool
+    assert np.array_equal(got, ref)
+    assert (got.sum(1) == 2048).all()
+    assert len({r.tobytes() for r in got}) > n // 2
