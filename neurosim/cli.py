@@ -56,7 +56,7 @@ def cmd_run(args):
     res = session.run(spec, steps=args.steps, seed=args.seed, out_dir=out, threads=args.threads,
                       load_state=Path(args.load_state) if args.load_state else None,
                       save_state=Path(args.save_state) if args.save_state else None,
-                      check_finite=not args.no_check_finite,
+                      check_finite=not args.no_check_finite, prefetch=args.prefetch,
                       progress=not args.no_progress, handle_signals=True)
     m = res.manifest
     print(f"{spec.name}: {m['steps']} steps in {m['run_s']:.2f} s ({m['steps_per_s']} steps/s), "
@@ -238,6 +238,8 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--record", metavar="G[.OUT],...", help="outputs to record, added to the file's record:")
     p.add_argument("--out", metavar="DIR", help="run directory (default runs/NETWORK-TIME)")
     p.add_argument("--threads", type=int, default=1, help="worker threads (default 1)")
+    p.add_argument("--prefetch", action="store_true",
+                   help="compute the open-loop sources (robot, camera, dataset) one step ahead on a thread")
     p.add_argument("--profile", action="store_true", help="print a per-group timing table")
     p.add_argument("--load-state", metavar="DIR", help="start from a checkpoint")
     p.add_argument("--save-state", metavar="DIR", help="save a checkpoint at the end (or on Ctrl-C)")

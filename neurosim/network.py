@@ -27,16 +27,18 @@ def group_rng(seed: int, name: str) -> np.random.Generator:
 
 
 def build(spec: NetworkSpec, *, seed: int = 0, threads: int = 1, check_finite: bool = True,
-          min_parallel_us: float = 150.0) -> "Network":
+          min_parallel_us: float = 150.0, prefetch: bool = False) -> "Network":
+    """``prefetch``: compute the open-loop source groups one step ahead on a worker
+    thread (same results; see :mod:`neurosim.prefetch`)."""
     return Network(spec, seed=seed, threads=threads, check_finite=check_finite,
-                   min_parallel_us=min_parallel_us)
+                   min_parallel_us=min_parallel_us, prefetch=prefetch)
 
 
 class Network:
     """Groups, links and the step plan of one network, ready to step."""
 
     def __init__(self, spec: NetworkSpec, *, seed: int = 0, threads: int = 1,
-                 check_finite: bool = True, min_parallel_us: float = 150.0):
+                 check_finite: bool = True, min_parallel_us: float = 150.0, prefetch: bool = False):
         self.spec = spec
         self.seed = int(seed)
         self.check_finite = check_finite
@@ -45,8 +47,13 @@ class Network:
         self.links: list[InputLink] = []
         self._stop_requested = False
         self.scheduler = Scheduler(threads, min_parallel_us=min_parallel_us)
+        self.prefetcher = None
         try:
             self._build()
+            if prefetch:
+                from .prefetch import Prefetcher
+                pf = Prefetcher(self)
+                self.prefetcher = pf if pf.active else None
         except BaseException:
             self.scheduler.close()
             raise
@@ -146,8 +153,10 @@ class Network:
             self.record_items.append((f"{r.group}.{out}", g.out[out], r.every))
 
     # ------------------------------------------------------------------- run
-    def step(self) -> None:
+    def step(self, *, _ahead: bool = False) -> None:
         """Compute one outer step (raises EndOfData when a source is exhausted)."""
+        if self.prefetcher is not None:
+            self.prefetcher.begin(self.step_count, ahead=_ahead)
         self.scheduler.run_step(self.step_count, self.check_finite)
         self.step_count += 1
 
@@ -174,12 +183,14 @@ class Network:
             for sig in (signal.SIGINT, signal.SIGTERM):
                 old[sig] = signal.signal(sig, self._request_stop)
         done = 0
+        pf = self.prefetcher
         try:
-            for _ in range(steps):
-                if self._stop_requested:
+            for i in range(steps):
+                # a step whose sources are already computing is finished, not dropped
+                if self._stop_requested and (pf is None or pf.inflight is None):
                     break
                 try:
-                    self.step()
+                    self.step(_ahead=pf is not None and i + 1 < steps and not self._stop_requested)
                 except EndOfData:
                     break
                 if recorder is not None:
@@ -190,6 +201,8 @@ class Network:
                 if bar is not None:
                     bar.update(1)
         finally:
+            if pf is not None:
+                pf.settle()
             if bar is not None:
                 bar.close()
             for sig, h in old.items():
@@ -207,6 +220,8 @@ class Network:
         return self._stop_requested
 
     def close(self) -> None:
+        if self.prefetcher is not None:
+            self.prefetcher.close()
         self.scheduler.close()
 
     def __enter__(self):
@@ -216,28 +231,36 @@ class Network:
         self.close()
 
     # ---------------------------------------------------------------- timing
+    def _tasks(self):
+        if self.prefetcher is not None:
+            yield from self.prefetcher.tasks
+        for block in self.scheduler.blocks:
+            yield from block.tasks()
+
     def reset_timings(self) -> None:
         for block in self.scheduler.blocks:
             block.time_s, block.calls = 0.0, 0
-            for task in block.tasks():
-                if task.group is not None:
-                    task.time_s, task.calls = 0.0, 0
+        for task in self._tasks():
+            if task.group is not None:
+                task.time_s, task.calls = 0.0, 0
 
     def timings(self) -> dict[str, dict]:
         out = {}
-        for block in self.scheduler.blocks:
-            for task in block.tasks():
-                if task.group is not None:
-                    out[task.name] = {"mean_us": round(task.mean_us, 3), "calls": task.calls,
-                                      "total_s": round(task.time_s, 6)}
+        for task in self._tasks():
+            if task.group is not None:
+                out[task.name] = {"mean_us": round(task.mean_us, 3), "calls": task.calls,
+                                  "total_s": round(task.time_s, 6)}
         return out
 
     # ----------------------------------------------------------------- state
-    def get_state(self, only: set[str] | None = None) -> tuple[dict[str, np.ndarray], dict]:
+    def get_state(self, only: set[str] | None = None, *,
+                  _consistent: bool = True) -> tuple[dict[str, np.ndarray], dict]:
         """All learned and dynamic state: group state, outputs, link weights,
         delay buffers (arrays) and RNG states + step counter (JSON). ``only``
         restricts it to some groups and the links that feed them (one node of a
         distributed run)."""
+        if self.prefetcher is not None and _consistent:
+            self.prefetcher.check_saveable()
         arrays: dict[str, np.ndarray] = {}
         meta: dict = {"step": self.step_count, "rng": {}, "groups": {}, "links": []}
         for name, g in self.groups.items():
@@ -289,7 +312,7 @@ class Network:
             problems.append("the links differ (checkpoint: " + "; ".join(meta.get("links", [])) +
                             " — network: " + "; ".join(labels) + ")")
         if not problems:
-            current, _ = self.get_state(only)
+            current, _ = self.get_state(only, _consistent=False)  # (shapes only)
             for k, v in current.items():
                 if k not in arrays:
                     problems.append(f"missing array '{k}'")
@@ -316,6 +339,8 @@ class Network:
                 link.topology.set_state(st)
             link.set_history([arrays[f"hist/{link.index}/{j}"] for j in range(link.delay)])
         self.step_count = int(meta["step"])
+        if self.prefetcher is not None:
+            self.prefetcher.refresh()
 
 
 def _setup_order(spec: NetworkSpec) -> list[str]:

@@ -42,9 +42,9 @@ class RunResult:
 def run(spec: NetworkSpec, *, steps: int | None, seed: int = 0, out_dir: Path | None = None,
         threads: int = 1, load_state: Path | None = None, save_state: Path | None = None,
         check_finite: bool = True, progress: bool = False, handle_signals: bool = False,
-        keep_network: bool = False, chunk: int = 1024) -> RunResult:
+        keep_network: bool = False, chunk: int = 1024, prefetch: bool = False) -> RunResult:
     t_start = time.perf_counter()
-    net = build(spec, seed=seed, threads=threads, check_finite=check_finite)
+    net = build(spec, seed=seed, threads=threads, check_finite=check_finite, prefetch=prefetch)
     try:
         if load_state is not None:
             checkpoint.load(net, load_state)
@@ -65,6 +65,7 @@ def run(spec: NetworkSpec, *, steps: int | None, seed: int = 0, out_dir: Path | 
         manifest = {
             "network": spec.name, "source": spec.source, "files": list(spec.files),
             "network_hash": spec.hash, "params": spec.params, "seed": seed, "threads": threads,
+            "prefetched": list(net.prefetcher.sources) if net.prefetcher is not None else [],
             "start_step": start_step, "steps": done, "end_step": net.step_count,
             "stopped": ("error" if error else "signal" if net.stopped_by_signal else "completed"),
             "error": str(error) if error else None,
