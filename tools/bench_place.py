@@ -4,7 +4,9 @@
 cells, 20 focus points per panorama), and panoramas/s of the whole
 ``networks/lpmp.yaml`` on a 1500×240 synthetic route at the start and at the
 end of a long run (a place learned every 4 panoramas), for the inner-scale
-network (one focus point per iteration, keys ``lpmp_*``) and its batch form
+network (one focus point per iteration, keys ``lpmp_*``, run with ``prefetch``:
+the robot, camera and gradient of step t+1 computed on a second thread while the
+rest computes step t, the same numbers; ``lpmp_serial_*`` without it) and its batch form
 ``networks/lpmp_batch.yaml`` (keys ``lpmp_batch_*``; the same activities), and
 the batch form with Pr's full landmark scan (``pruning: false``, keys
 ``lpmp_batch_fullscan_*``) to give the pruning's speed-up measured in the same run."""
@@ -100,7 +102,7 @@ FRONT_END = ("robot", "camera", "gradient", "focus", "views")
 
 
 def network_run(panoramas: int, period: int, network: str = "lpmp", prefix: str = "lpmp",
-                extra: dict | None = None) -> dict:
+                extra: dict | None = None, prefetch: bool = False) -> dict:
     """panoramas/s of networks/lpmp.yaml (1500×240) back and forth on the campus line,
     learning a place every ``period`` panoramas; split by group at start and end
     (``*_ms_*_front_end``: the camera and vision groups, which are not LPMP's)."""
@@ -110,7 +112,7 @@ def network_run(panoramas: int, period: int, network: str = "lpmp", prefix: str 
           "groups.learn.params.period": period,
           "groups.robot.params.trajectory": "line", "groups.robot.params.step": 0.1,
           "groups.robot.params.repeat": 2 + panoramas // 250}
-    net = build(load_spec(ROOT / "networks" / f"{network}.yaml", ov, record=[]), seed=0)
+    net = build(load_spec(ROOT / "networks" / f"{network}.yaml", ov, record=[]), seed=0, prefetch=prefetch)
     window = min(100, max(10, panoramas // 10))
     for _ in range(3):
         net.step()                                   # warm-up (numba compile, calibration)
@@ -118,15 +120,13 @@ def network_run(panoramas: int, period: int, network: str = "lpmp", prefix: str 
     def measure():
         net.reset_timings()
         t = time.perf_counter()
-        for _ in range(window):
-            net.step()
+        net.run(window)                              # (run, not step: prefetching needs the horizon)
         dt = time.perf_counter() - t
         split = {k: 1e3 * v["total_s"] / window for k, v in net.timings().items() if "total_s" in v}
         return window / dt, split
 
     start, split0 = measure()
-    while net.step_count < panoramas - window:
-        net.step()
+    net.run(max(0, panoramas - window - net.step_count))
     end, split1 = measure()
     out = {f"{prefix}_pano_per_s_start": start, f"{prefix}_pano_per_s_end": end,
            f"{prefix}_panoramas": int(net.step_count), f"{prefix}_places_learned": int(net.groups["ec"].active),
@@ -147,7 +147,11 @@ def run(quick: bool = False) -> dict:
         for k, v in group_costs(n_l, n_p, 3 if quick else 10).items():
             out[f"{k}_per_pano_{n_l}lm_{n_p}pc"] = v
     n = 200 if quick else 2000
-    out.update(network_run(n, 4))
+    out.update(network_run(n, 4, prefetch=True))
+    out.update(network_run(n, 4, prefix="lpmp_serial"))
+    for when in ("start", "end"):
+        out[f"lpmp_prefetch_speedup_{when}"] = (out[f"lpmp_pano_per_s_{when}"]
+                                                / out[f"lpmp_serial_pano_per_s_{when}"])
     out.update(network_run(n, 4, "lpmp_batch", "lpmp_batch"))
     # the same batch network with the full landmark scan (the code before the pruning), same run
     out.update(network_run(n, 4, "lpmp_batch", "lpmp_batch_fullscan", {"groups.pr.params.pruning": False}))
