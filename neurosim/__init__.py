@@ -4,6 +4,14 @@ Describe → build → run: :func:`load_spec` turns a YAML file into a validated
 :class:`NetworkSpec`; :func:`build` turns it into a :class:`Network` of groups and
 links; :meth:`Network.run` steps it (threads, time scales, recording, checkpoints).
 """
+import os
+
+# numba's OpenMP threads (kernels with prange) sleep between parallel calls
+# instead of spinning: a spinning pool steals the core that the prefetch thread,
+# Zenoh or the other node of a two-process run needs (2-3x slower renders were
+# measured next to it). Set OMP_WAIT_POLICY yourself to override.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
 from .errors import BuildError, NeurosimError, SimulationError, SpecError, TransportError
 from .group import EndOfData, Group, Input, InputInfo, Port
 from .params import Param, ParamValues
