@@ -38,7 +38,8 @@ params:
   vigilance: 0.8        # sect. VII-A
   gist_reuse: 1.0       # 1: a new signature for every image learned (the paper)
   landmark_reuse: 1.0
-  gist_rt: 0.85         # gist recognition threshold (variants; not in the paper, calibrated on cxt_abc)
+  gist_rt: 0.5          # gist recognition threshold RT_g: f^RT(g) = [g − RT_g]⁺/(1 − RT_g) (not in the paper;
+                        # calibrated on cxt_abc, experiment 1: one value for the four descriptors)
   rt: 0.8               # landmark recognition threshold RT (not in the paper; calibrated on cxt_abc)
   interpretations: 1    # landmarks per PoI entering ML
   prune: 0.5            # W-W couples kept in a learned pattern: w > prune · max

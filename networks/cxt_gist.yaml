@@ -20,7 +20,9 @@ params:
   n_cxt: 7
   vigilance: 0.8
   gist_reuse: 1.0
-  gist_rt: 0.85        # gist recognition threshold (not in the paper; calibrated on cxt_abc)
+  gist_rt: 0.5         # gist recognition threshold RT_g (not in the paper): with 0, every place is
+                       # recognised everywhere (1 place); 0.5 makes the count grow with v for all four
+                       # descriptors and stay below rhotheta (experiment 1 on cxt_abc, Fig. 4)
   prune: 0.5
   gists: 4096
   places: 1024

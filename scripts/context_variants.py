@@ -15,10 +15,29 @@ learns: at most every other one).
   LPMP = the local pathway cxt_base.yaml): 3WD, MAP, WNR (neurosim.eval, sect.
   VII-B) on the exploration panoramas, and the framerate (images/s) over time.
 
-``python scripts/context_variants.py --out DIR [--quick]`` writes results.json,
-exp1.png, exp2_scores.png, exp2_framerate.png. ``--quick``: 600×120 panoramas,
-176-px images, twice the spacings. Nordland (learn summer, explore winter) is not
-run by this version of the script (see the closing note in results.json).
+- Experiment 2 on Nordland (``nordland_experiment2``): learn on the summer
+  traverse, explore the winter one (frames ``--nordland-start`` … + ``--nordland-frames``,
+  the same frame numbers: frame k of summer is frame k of winter). The networks are
+  the six model files with the synthetic robot and camera replaced by
+  ``io.nordland`` (64×32 grey frames of a forward cab camera): one image per frame
+  (view_W = 64, the frame), its columns spread over the azimuth code as a panorama's
+  (the same mapping in both seasons), gist = profgab (the frames are grey: no
+  profcol / allprof), κ = 2 and the Gabor, DoG and rhotheta scaled to the frame
+  (σ_g 2 px, λ 4 px; σ_DoG 2 / 1 px; r_big 6 px, r_small 1 px, 8 PoIs 6 px apart).
+  Positions are frame numbers (3WD in units of the ideal, MAP's 3 relevant places
+  the 3 learned nearest in frames). Skipped with a message when the data is absent
+  (``neurosim.data.data_root()/nordland``).
+
+``python scripts/context_variants.py --out DIR [--quick] [--no-nordland]`` writes
+results.json, exp1.png, exp2_scores.png, exp2_framerate.png. ``--quick``: 600×120
+panoramas, 176-px images, twice the spacings, 150 Nordland frames (300 full).
+
+Calibration (not in the paper): the gist recognition threshold RT_g = 0.5
+(``gist_rt`` of networks/cxt_base.yaml and cxt_gist.yaml) — profile similarities of
+unrelated images sit near 0.8, so without it MG is the same everywhere (every
+global descriptor learns 1 place at v ≤ 0.9), and the previous 0.85 left MG empty
+away from the learned images (the ceiling at every v); with 0.5 the count grows
+with v for all four descriptors and stays below rhotheta's (Fig. 4).
 """
 from __future__ import annotations
 
@@ -114,6 +133,119 @@ def explore_phase(net_name: str, learned, s: dict, **params):
     return {"x": xs, "dt": dts, "act": np.array(act), "landmarks_evaluated_last": ev_l}
 
 
+# ----------------------------------------------------------------------------- Nordland
+NORDLAND_PARAMS = {"view_width": 64, "n_views": 1, "kappa": 2, "gist": "profgab", "alpha": 1.0,
+                   "dog_sigma1": 2.0, "dog_sigma2": 1.0, "n_poi": 8, "r_small": 1.0, "r_big": 6.0,
+                   "rhotheta": [8, 2], "places": 256, "contexts": 256, "gists": 1024, "landmarks": 4096}
+
+
+def _resolved(name: str) -> dict:
+    """The model file with its one-level ``include`` merged (params, groups key by key,
+    links appended, record union), as a plain dict."""
+    import yaml
+    doc = yaml.safe_load((NETS / f"{name}.yaml").read_text())
+    inc = doc.pop("include", None)
+    if not inc:
+        return doc
+    base = yaml.safe_load((NETS / inc).read_text())
+    out = dict(base)
+    out["params"] = {**base.get("params", {}), **doc.get("params", {})}
+    groups = {k: dict(v) for k, v in base["groups"].items()}
+    for k, v in doc.get("groups", {}).items():
+        if k in groups:
+            g = dict(groups[k])
+            g.update({kk: vv for kk, vv in v.items() if kk != "params"})
+            g["params"] = {**groups[k].get("params", {}), **v.get("params", {})}
+            groups[k] = g
+        else:
+            groups[k] = v
+    out["groups"] = groups
+    out["links"] = list(base.get("links", [])) + list(doc.get("links", []))
+    out["record"] = []
+    for k in ("network", "doc"):
+        out[k] = doc.get(k, base.get(k))
+    return out
+
+
+def nordland_network(name: str, folder: Path) -> Path:
+    """``name``.yaml fed by io.nordland frames instead of io.robot + io.panorama."""
+    import yaml
+    doc = _resolved(name)
+    g = doc["groups"]
+    del g["robot"], g["camera"]
+    g["frames"] = {"type": "io.nordland", "params": {"season": "${season}", "range": "${range}", "gps": False}}
+    g["focus"]["params"].update({"size": 9, "border": 3, "inhibition_radius": 6.0})
+    g["views"]["params"].update({"sigma": 2.0, "wavelength": 4.0})
+    doc["links"] = ([{"from": "frames.image", "to": "views", "role": "image"}]
+                    + [l for l in doc["links"] if l["from"] not in ("robot.pose", "robot.time", "camera.image",
+                                                                   "camera.azimuth")])
+    doc["params"].update(NORDLAND_PARAMS, season="summer", range=None)
+    doc["network"] = f"{name}_nordland"
+    doc["record"] = []
+    path = folder / f"{name}_nordland.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def nordland_available():
+    from neurosim.data import data_root
+    root = Path(data_root()) / "nordland"
+    ok = (root / "summer").is_dir() and (root / "winter").is_dir()
+    return root, ok
+
+
+def nordland_experiment2(folder: Path, start: int, frames: int, vigilance: float = 0.8) -> dict:
+    root, ok = nordland_available()
+    if not ok:
+        msg = f"skipped: Nordland data not found under {root} (summer/ and winter/)"
+        print("  " + msg, flush=True)
+        return {"skipped": msg}
+    rng = [start, start + frames]
+    res = {"frames": rng, "settings": dict(NORDLAND_PARAMS)}
+    for label, name in MODELS.items():
+        path = nordland_network(name, folder)
+        net = build(load_spec(path, {"season": "summer", "range": rng, "vigilance": vigilance}, record=[]), seed=0)
+        learned_at, dts = [], []
+        for f in range(frames):
+            t = time.perf_counter()
+            net.step()
+            dts.append(time.perf_counter() - t)
+            if net.groups["places"].out["recruited"][0]:
+                learned_at.append(f)
+        only = {g for g in STATEFUL if g in net.groups}
+        arrays, meta = net.get_state(only)
+        n_places = net.groups["places"].active
+        net.close()
+        ov = {"season": "winter", "range": rng, "vigilance": vigilance, "groups.places.params.learning": False}
+        if "contexts" in only:
+            ov["groups.contexts.params.learning"] = False
+        net = build(load_spec(path, ov, record=[]), seed=0)
+        net.set_state(arrays, dict(meta, step=0), only=only)
+        act = []
+        for _ in range(frames):
+            t = time.perf_counter()
+            net.step()
+            dts.append(time.perf_counter() - t)
+            act.append(net.groups["places"].out["out"][:n_places].copy())
+        net.close()
+        A = np.array(act)
+        q = np.c_[np.arange(frames, dtype=float), np.zeros(frames)]
+        P = np.c_[np.array(learned_at, float), np.zeros(len(learned_at))]
+        sc = {"places": int(n_places)}
+        if n_places > 3:
+            sc["3WD"] = ev.three_winners_distance(A, q, P)
+            sc["MAP"] = ev.mean_average_precision(A, q, P)
+            sc["WNR"] = ev.winners_to_noise_ratio(A)
+            near = np.argmin(np.abs(q[:, :1] - P[None, :, 0]), axis=1)
+            sc["winner_is_nearest_place"] = float(np.mean(np.argmax(A, axis=1) == near))
+        sc["frames_per_s"] = float(len(dts) / sum(dts))
+        res[label] = sc
+        print(f"  nordland {label:8s}: " + ", ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}"
+                                                     for k, v in sc.items()), flush=True)
+    res["ordering"] = ordering({k: v for k, v in res.items() if k in MODELS}, framerate=False)
+    return res
+
+
 def experiment1(s, vigilances):
     out = {}
     for desc in ("rhotheta", "proflum", "profcol", "profgab", "allprof"):
@@ -159,23 +291,28 @@ def experiment2(s):
     return res
 
 
-def ordering(res: dict) -> dict:
+def ordering(res: dict, framerate: bool = True) -> dict:
     ok = {k: v for k, v in res.items() if "3WD" in v}
     if len(ok) < 6:
         return {"checked": False, "why": "a model learned too few places for the scores"}
     cxt = ("Cxt_LP", "Cxt_L", "Cxt_P")
     best3 = min(ok, key=lambda k: ok[k]["3WD"])
     bestw = max(ok, key=lambda k: ok[k]["WNR"])
-    return {
+    out = {
         "checked": True,
         "context_best_on_3WD": best3 in cxt, "best_3WD": best3,
         "context_best_on_WNR": bestw in cxt, "best_WNR": bestw,
         "LPMP_lowest_on_3WD": max(ok, key=lambda k: ok[k]["3WD"]) == "LPMP",
         "stacking_lower_MAP": max(ok[k]["MAP"] for k in ("Stack_L", "Stack_P"))
         < min(ok[k]["MAP"] for k in cxt),
-        "cxt_lp_framerate_end_over_start": (ok["Cxt_LP"]["framerate_learn_end"]
-                                            / ok["Cxt_LP"]["framerate_learn_start"]),
+        "cxt_lp_first_or_second_on_3WD_and_WNR": (
+            sorted(ok, key=lambda k: ok[k]["3WD"]).index("Cxt_LP") <= 1
+            and sorted(ok, key=lambda k: -ok[k]["WNR"]).index("Cxt_LP") <= 1),
     }
+    if framerate:
+        out["cxt_lp_framerate_end_over_start"] = (ok["Cxt_LP"]["framerate_learn_end"]
+                                                  / ok["Cxt_LP"]["framerate_learn_start"])
+    return out
 
 
 def plots(out: Path, e1: dict, e2: dict, vig):
@@ -219,6 +356,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default=str(ROOT / "results" / "context_variants"))
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--no-nordland", action="store_true", help="skip the Nordland part")
+    ap.add_argument("--nordland-start", type=int, default=100, help="first frame (skips the station)")
+    ap.add_argument("--nordland-frames", type=int, default=None, help="frames (default 150 quick, 300 full)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -230,15 +370,20 @@ def main(argv=None) -> int:
     print("experiment 2", flush=True)
     e2 = experiment2(s)
     order = ordering(e2)
+    if args.no_nordland:
+        nord = {"skipped": "--no-nordland"}
+    else:
+        print("experiment 2 on Nordland (learn summer, explore winter)", flush=True)
+        nord = nordland_experiment2(out, args.nordland_start,
+                                    args.nordland_frames or (150 if args.quick else 300))
     res = {"quick": args.quick, "settings": s, "experiment1": e1, "experiment2": e2, "ordering": order,
-           "nordland": "not run: this version covers the synthetic route only",
-           "seconds": time.perf_counter() - t0}
+           "nordland": nord, "seconds": time.perf_counter() - t0}
     (out / "results.json").write_text(json.dumps(res, indent=1, default=float))
     try:
         plots(out, e1, e2, vig)
     except ImportError:
         print("matplotlib missing: no figures", file=sys.stderr)
-    print(json.dumps(order, indent=1))
+    print(json.dumps({"synthetic": order, "nordland": nord.get("ordering", nord.get("skipped"))}, indent=1))
     print(f"wrote {out}/results.json ({res['seconds']:.0f} s)")
     return 0
 

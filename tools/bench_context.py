@@ -1,14 +1,24 @@
 """Benchmark of the context-based place cells (networks/cxt_lp.yaml,
 ../shared/papers/002_6d8cf0c345f63bc2.txt), for ``tools/bench.py place``:
-panoramas/s of Cxt_LP on a 1500×240 synthetic route at the start and at the end
-of a long run (a place learned every 4 panoramas), measured as
-``tools/bench_place.py`` measures LPMP (same window, same warm-up, same route:
-the campus line driven back and forth every 10 cm). Each panorama is 7 camera
-images (the exploration protocol, sect. V-A) and learns with them.
+panoramas/s of Cxt_LP on a 1500×240 synthetic route (the campus line driven
+back and forth every 10 cm, live rendering) at the start and at the end of a long
+run (a place learned every 4 panoramas: 2,000 panoramas → 500 places, 3,500 gist
+signatures, ~8,000 landmarks). Each panorama is 7 camera images (the exploration
+protocol, sect. V-A) and learns with them.
 
-Keys: ``cxt_lp_pano_per_s_start`` / ``_end``, the learned counts, and the
-landmarks computed per panorama at the start and the end (``evaluated``: the
-constant-cost claim in work, independent of the machine's load)."""
+Start and end are measured under the same load: after the long run, a fresh
+network (the start) and the long-run one (the end) are timed in alternating
+windows of ``chunk`` panoramas, so that a change of the machine's load between
+the two does not show as a change of cost. Keys:
+
+- ``cxt_lp_pano_per_s_start`` / ``_end``: whole network, live rendering included;
+- ``cxt_lp_model_pano_per_s_start`` / ``_end``: the same windows without the
+  world render (the ``camera`` group's time subtracted — the model's own cost);
+- ``cxt_lp_ms_start_<group>`` / ``cxt_lp_ms_end_<group>``: per-group ms per panorama;
+- ``cxt_lp_landmarks_evaluated_per_pano_*``, ``cxt_lp_gists_evaluated_per_pano_*``:
+  the work counters (independent of the load) — bounded by N_cxt and the fan-out.
+
+``python tools/bench_context.py [--quick]`` (quick: 200 panoramas, 50 places)."""
 from __future__ import annotations
 
 import sys
@@ -23,51 +33,85 @@ from neurosim.network import build  # noqa: E402
 from neurosim.spec import load_spec  # noqa: E402
 
 
-def network_run(panoramas: int, period: int, network: str = "cxt_lp", prefix: str = "cxt_lp",
-                n_views: int = 7) -> dict:
+def _build(network, panoramas, period, n_views):
     n_places = panoramas // period + 8
     ov = {"world": "campus", "vigilance": 0.0, "places": n_places, "contexts": n_places,
           "gists": n_places * n_views + 64, "landmarks": n_places * n_views * 5 + 64, "n_views": n_views,
           "groups.learn.params.period": period,
           "groups.robot.params.trajectory": "line", "groups.robot.params.step": 0.1,
           "groups.robot.params.repeat": 2 + panoramas // 250}
-    net = build(load_spec(ROOT / "networks" / f"{network}.yaml", ov, record=[]), seed=0)
-    window = min(100, max(10, panoramas // 10))
-    for _ in range(3):
-        net.step()
+    return build(load_spec(ROOT / "networks" / f"{network}.yaml", ov, record=[]), seed=0)
 
-    def measure():
+
+class _Window:
+    """Accumulated time, per-group time and work counters over timed panoramas."""
+
+    def __init__(self):
+        self.n = 0
+        self.dt = 0.0
+        self.split: dict = {}
+        self.ev_l = 0.0
+        self.ev_g = 0.0
+        self.ev_p = 0.0
+
+    def run(self, net, steps):
         net.reset_timings()
-        ev = 0.0
         t = time.perf_counter()
-        for _ in range(window):
+        for _ in range(steps):
             net.step()
-            ev += float(net.groups["landmarks"].out["evaluated"][0])
-        dt = time.perf_counter() - t
-        split = {k: 1e3 * v["total_s"] / window for k, v in net.timings().items() if "total_s" in v}
-        return window / dt, split, ev / window
+            self.ev_l += float(net.groups["landmarks"].out["evaluated"][0])
+            self.ev_p += float(net.groups["places"].out["evaluated"][0])
+            if "gist" in net.groups:
+                self.ev_g += float(net.groups["gist"].out["evaluated"][0])
+        self.dt += time.perf_counter() - t
+        self.n += steps
+        for k, v in net.timings().items():
+            if "total_s" in v:
+                self.split[k] = self.split.get(k, 0.0) + v["total_s"]
 
-    start, split0, ev0 = measure()
-    while net.step_count < panoramas - window:
-        net.step()
-    end, split1, ev1 = measure()
-    g = net.groups
-    out = {f"{prefix}_pano_per_s_start": start, f"{prefix}_pano_per_s_end": end,
-           f"{prefix}_panoramas": int(net.step_count), f"{prefix}_places_learned": int(g["places"].active),
-           f"{prefix}_landmarks_learned": int(g["landmarks"].active),
-           f"{prefix}_gists_learned": int(g["gist"].active) if "gist" in g else 0,
-           f"{prefix}_landmarks_evaluated_per_pano_start": ev0,
-           f"{prefix}_landmarks_evaluated_per_pano_end": ev1}
-    for k, v in split0.items():
-        out[f"{prefix}_ms_start_{k.strip('[]').replace(' ', '_')}"] = v
-    for k, v in split1.items():
-        out[f"{prefix}_ms_end_{k.strip('[]').replace(' ', '_')}"] = v
-    net.close()
+    def ms(self):
+        return {k.strip("[]").replace(" ", "_"): 1e3 * v / self.n for k, v in self.split.items()}
+
+
+def network_run(panoramas: int, period: int, network: str = "cxt_lp", prefix: str = "cxt_lp",
+                n_views: int = 7, chunk: int = 10, rounds: int = 8) -> dict:
+    window = chunk * rounds
+    late = _build(network, panoramas, period, n_views)
+    while late.step_count < panoramas - window:
+        late.step()
+    fresh = _build(network, panoramas, period, n_views)
+    for _ in range(3):                                   # numba dispatch, first allocations
+        fresh.step()
+    start, end = _Window(), _Window()
+    for _ in range(rounds):                              # alternate: the same load for both
+        start.run(fresh, chunk)
+        end.run(late, chunk)
+    out = {}
+    for tag, w in (("start", start), ("end", end)):
+        ms = w.ms()
+        cam = ms.get("camera", 0.0)
+        out[f"{prefix}_pano_per_s_{tag}"] = w.n / w.dt
+        out[f"{prefix}_model_pano_per_s_{tag}"] = w.n / max(w.dt - 1e-3 * cam * w.n, 1e-9)
+        out[f"{prefix}_landmarks_evaluated_per_pano_{tag}"] = w.ev_l / w.n
+        out[f"{prefix}_gists_evaluated_per_pano_{tag}"] = w.ev_g / w.n
+        out[f"{prefix}_places_evaluated_per_pano_{tag}"] = w.ev_p / w.n
+        for k, v in ms.items():
+            out[f"{prefix}_ms_{tag}_{k}"] = v
+    g = late.groups
+    out.update({f"{prefix}_end_over_start": out[f"{prefix}_pano_per_s_end"] / out[f"{prefix}_pano_per_s_start"],
+                f"{prefix}_model_end_over_start": (out[f"{prefix}_model_pano_per_s_end"]
+                                                   / out[f"{prefix}_model_pano_per_s_start"]),
+                f"{prefix}_panoramas": int(late.step_count), f"{prefix}_places_learned": int(g["places"].active),
+                f"{prefix}_places_learned_at_start": int(fresh.groups["places"].active),
+                f"{prefix}_landmarks_learned": int(g["landmarks"].active),
+                f"{prefix}_gists_learned": int(g["gist"].active) if "gist" in g else 0})
+    fresh.close()
+    late.close()
     return out
 
 
 def run(quick: bool = False) -> dict:
-    return network_run(200 if quick else 2000, 4)
+    return network_run(200 if quick else 2000, 4, rounds=4 if quick else 8)
 
 
 if __name__ == "__main__":

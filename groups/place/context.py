@@ -25,7 +25,6 @@ import numpy as np
 from neurosim import BuildError, Group, Input, Param, Port, register_group
 
 from . import context_kernels as CK
-from .kernels import batch_distance_kernel, prototype_distance_kernel
 
 _DESCRIPTORS = ("none", "proflum", "profcol", "profgab", "allprof")
 _CHANNELS = {"none": 0, "proflum": 1, "profcol": 2, "profgab": 4, "allprof": 7}
@@ -146,9 +145,9 @@ class CameraViews(Group):
         """Column profiles of the κ-subsampled panorama, one row per channel."""
         from groups.vision.gist import _CBRT_LUT, _SRGB_LUT, lab_ab_kernel
         p = self.p
-        x = img if self._colour else img[:, :, None]
-        CK.block_mean_kernel(x, p.kappa, self._block)
-        blk = self._block
+        if not self._colour:
+            CK.block_mean_kernel(img[:, :, None], p.kappa, self._block)
+        blk = self._block                                 # (RGB: filled with the grey image by step)
         grey = (blk[..., 0] * np.float32(0.299) + blk[..., 1] * np.float32(0.587)
                 + blk[..., 2] * np.float32(0.114)) if self._colour else blk[..., 0]
         rows = []
@@ -184,7 +183,9 @@ class CameraViews(Group):
         img = self.x("image")
         if img.dtype != np.float32 or not img.flags.c_contiguous:
             img = np.ascontiguousarray(img, dtype=np.float32)
-        if self._colour:
+        if self._colour and self._nch:
+            CK.rgb_block_grey_kernel(img, p.kappa, self._block, o["grey"])   # one pass: Y and the κ-block means
+        elif self._colour:
             from groups.vision.gist import luminance_kernel
             luminance_kernel(img, o["grey"])
         else:
@@ -222,7 +223,10 @@ class ViewFocusPoints(Group):
     ``../shared/papers/002_6d8cf0c345f63bc2.txt`` sect. V-B.1 and Tab. II
     (σ_DoG1 = 8 px, σ_DoG2 = 2 px, N_PoI = 5, r_big = 64 px → 32 px apart). The DoG
     and its local maxima are computed once on the panorama (``vision.dog_focus_points``'
-    kernels, wrap-around columns), then each image keeps its own best points: a
+    kernels, wrap-around columns; ``dog: decimated``, the default, filters with the
+    wide Gaussian at half resolution — 2×2 block means, σ_h = √(σ² − 1/4)/2,
+    bilinear upsampling — and the narrow one on ±3σ: 1.2 % of max |D| on campus
+    gradients, 1.6× faster; ``exact`` keeps both on the ``size`` window), then each image keeps its own best points: a
     point seen by two overlapping images is a point of interest of both, as for a
     camera panning over 360°. Output rows are image-major: row v·N_PoI + s.
 
@@ -231,7 +235,7 @@ class ViewFocusPoints(Group):
 
     Params: ``sigma1``, ``sigma2``, ``size`` [px]; ``n_poi``; ``inhibition_radius``
     [px]; ``border`` [px]; ``view_width`` [px] (as ``place.cxt_views``); ``margin``
-    [px] (points this close to an image's side are not its own).
+    [px] (points this close to an image's side are not its own); ``dog``.
     """
 
     params = {
@@ -243,6 +247,9 @@ class ViewFocusPoints(Group):
         "border": Param(20, int, low=0, unit="px", doc="rows this close to the top/bottom are dropped"),
         "view_width": Param(440, int, low=4, unit="px", doc="view_W (Tab. II)"),
         "margin": Param(0, int, low=0, unit="px", doc="points closer than this to an image side are not its own"),
+        "dog": Param("decimated", str, choices=("decimated", "exact"),
+                     doc="decimated: the wide Gaussian at half resolution, the narrow one on ±3σ "
+                         "(≈ 1–2 % of max |D|, 1.6× faster); exact: both on the `size` window"),
     }
     roles = {
         "image": Input(required=True, ndim=2, dtype="float", doc="gradient magnitude |∇I| (H, W)"),
@@ -262,6 +269,20 @@ class ViewFocusPoints(Group):
         s_lo, s_hi = sorted((p.sigma1, p.sigma2))
         self._g1 = gaussian_window(s_lo, p.size)
         self._g2 = gaussian_window(s_hi, p.size)
+        self._decimated = p.dog == "decimated" and w % 2 == 0 and h >= 4
+        if self._decimated:
+            r_s = min(int(math.ceil(3.0 * s_lo)), p.size // 2)
+            self._gs = gaussian_window(s_lo, 2 * r_s + 1)
+            s_h = math.sqrt(max(s_hi * s_hi - 0.25, 1e-6)) / 2.0
+            self._gh = gaussian_window(s_h, 2 * ((p.size // 2 + 1) // 2) + 1)
+            h2, w2 = h // 2, w // 2
+            self._half = np.zeros((h2, w2), np.float32)
+            self._half_v = np.zeros((h2, w2), np.float32)
+            self._lhalf = np.zeros((h2, w), np.float32)
+            self._acc = np.zeros(w, np.float32)
+            self._row = np.zeros(w, np.float32)
+            self._pad = np.zeros(w + self._gs.size + self._gh.size, np.float32)
+            self._c0, self._c1, self._fx = CK.decimated_columns(w)
         r = self._g1.size // 2
         self._hw = (h, w)
         self._dog = np.zeros((h, w), np.float32)
@@ -292,8 +313,12 @@ class ViewFocusPoints(Group):
         if img.dtype != np.float32 or not img.flags.c_contiguous:
             img = np.ascontiguousarray(img, dtype=np.float32)
         h, w = self._hw
-        dog_kernel(img, self._g1, self._g2, True, self._dog, self._t1, self._t2, self._prow,
-                   max(p.border - 1, 0), min(h - p.border + 1, h))
+        i0, i1 = max(p.border - 1, 0), min(h - p.border + 1, h)
+        if self._decimated:
+            CK.dog_decimated_kernel(img, self._gs, self._gh, self._dog, self._half, self._half_v, self._lhalf,
+                                    self._acc, self._row, self._pad, self._c0, self._c1, self._fx, i0, i1)
+        else:
+            dog_kernel(img, self._g1, self._g2, True, self._dog, self._t1, self._t2, self._prow, i0, i1)
         nc = local_maxima_kernel(self._dog, np.float32(0.0), p.border, True, self._halo, self._m3,
                                  self._mask, self._cy, self._cx, self._cv)
         order = np.argsort(-self._cv[:nc], kind="stable")
@@ -379,7 +404,16 @@ class GistSignatures(_Signatures):
 
     ``threshold`` RT > 0 passes the read g through LPMP's f^RT(g) = [g − RT]⁺/(1 − RT)
     (not in the paper): profile similarities of unrelated images sit near 0.8 and
-    MG would be nearly the same everywhere.
+    MG would be nearly the same everywhere. The networks use RT = 0.5, calibrated
+    on experiment 1 (``scripts/context_variants.py``): with it the number of
+    places learned from MG grows with the vigilance for the four descriptors.
+
+    Cost: the N_cxt best g_i of an image are found exactly without computing every
+    g_i (``context_kernels.gist_topk_row``): an L1 lower bound from block sums of
+    32 components is computed for all N_G signatures (N_GD/32 terms each, a
+    vectorised scan ~25× cheaper than eq. 1), then one from blocks of 8, and eq. 1
+    only for the ~1 % the bounds cannot exclude. ``evaluated`` counts the g_i
+    computed by eq. 1.
 
     Params: ``n_a`` N_A; ``sigma_azim`` σ_azim [deg]; ``n_cxt`` N_cxt; ``reuse``; ``threshold``.
     """
@@ -408,12 +442,22 @@ class GistSignatures(_Signatures):
         self._setup_common(int(d))
         cap = self.n
         k = self.p.n_cxt
-        self._dist = np.zeros((self._v, cap), np.float32)
         self._X = np.zeros((self._v, int(d)), np.float32)
         self._mask = np.ones(self._v, np.float32)
         self._az = np.zeros(self._v, np.float64)
         self._top = np.zeros((self._v, k), np.int64)
         self._topv = np.zeros((self._v, k), np.float32)
+        b, c = CK.GIST_BLOCK, CK.GIST_COARSE
+        self._b, self._c = b, c
+        nf = (int(d) + b - 1) // b
+        self._pfine = np.zeros((cap, nf), np.float32)
+        self._pcoarse = np.zeros(((nf + c - 1) // c, cap), np.float32)   # transposed: vectorised scan
+        self._xfine = np.zeros((self._v, self._pfine.shape[1]), np.float32)
+        self._xcoarse = np.zeros((self._v, self._pcoarse.shape[0]), np.float32)
+        self._lb = np.zeros((self._v, cap), np.float32)
+        self._bd = np.zeros(2 * k, np.float32)           # [the k best | the seeds' exact distances]
+        self._bi = np.zeros(2 * k, np.int64)
+        self._counters = np.zeros(2, np.int64)
         self.shape = (cap,)
         return {"ww": Port((cap, self.p.n_a), np.float32), "top": Port((self._v, k), np.int64),
                 "top_value": Port((self._v, k), np.float32), "count": Port((1,), np.float32),
@@ -421,6 +465,12 @@ class GistSignatures(_Signatures):
 
     def init(self):
         self._ww = self.out["ww"]
+
+    def set_state(self, state):
+        super().set_state(state)
+        for i in range(self.active):                      # the block sums of the lower bound
+            CK.gist_bounds_kernel(self.prototypes[i], self._b, self._c, self._pfine[i], self._xcoarse[0])
+            self._pcoarse[:, i] = self._xcoarse[0]
 
     def step(self):
         p = self.p
@@ -432,50 +482,21 @@ class GistSignatures(_Signatures):
         if self.has_input("azimuth"):
             self._az[:] = np.asarray(self.x("azimuth"), np.float64).reshape(-1)
         learn = self.modulation("learn", 0.0) > 0.0
-        rows = np.flatnonzero(self._mask > 0)
-        evaluated = 0
-        recruited = 0
-        if not learn:
-            if self.active:
-                batch_distance_kernel(self.prototypes, self._X, self._mask, self.active, self._dist)
-            CK.topk_rows_kernel(self._dist, self.active, self._mask, p.n_cxt, self._top, self._topv)
-            evaluated = self.active * rows.size
-        else:
-            for r in rows:
-                act = self.active
-                if act:
-                    prototype_distance_kernel(self.prototypes, self._X[r], act, self._dist[r])
-                    evaluated += act
-                    best = int(np.argmin(self._dist[r, :act]))
-                    reuse = 1.0 - float(self._dist[r, best]) >= p.reuse
-                else:
-                    reuse = False
-                if not reuse:
-                    new = self.recruit()
-                    if new >= 0:
-                        self.prototypes[new] = self._X[r]
-                        self._dist[r, new] = 0.0
-                        recruited += 1
-                CK.topk_rows_kernel(self._dist[r:r + 1], self.active, self._mask[r:r + 1], p.n_cxt,
-                                    self._top[r:r + 1], self._topv[r:r + 1])
-            self._top[self._mask <= 0] = -1
-            self._topv[self._mask <= 0] = 0.0
-        if p.threshold > 0.0:
-            rt = float(p.threshold)
-            self._topv[...] = np.maximum(self._topv - rt, 0.0) / (1.0 - rt)
-            self._top[self._topv <= 0.0] = -1
+        before = self.active
+        after = CK.gist_panorama_kernel(self.prototypes, self._pfine, self._pcoarse, before, self.capacity,
+                                        self._X, self._mask, learn, float(p.reuse), p.n_cxt, self._b, self._c,
+                                        self._xfine, self._xcoarse, self._lb, self._bd, self._bi, self._top,
+                                        self._topv, self._counters)
+        for _ in range(after - before):                   # the engine's bookkeeping of the recruits
+            self.recruit()
         a = CK.azimuth_cells(self._az, p.n_a, self._sigma)
-        for r in rows:
-            for q in range(p.n_cxt):
-                k = int(self._top[r, q])
-                if k >= 0:
-                    self._n_touched = CK.ww_update_kernel(self._ww, k, float(self._topv[r, q]), a[r],
-                                                          self._touched, self._flag, self._n_touched)
+        self._n_touched = CK.mg_update_kernel(self._ww, self._top, self._topv, a, self._mask, float(p.threshold),
+                                              self._touched, self._flag, self._n_touched)
         o["top"][...] = self._top
         o["top_value"][...] = self._topv
         o["count"][0] = self.active
-        o["evaluated"][0] = evaluated
-        o["recruited"][0] = recruited
+        o["evaluated"][0] = float(self._counters[0])
+        o["recruited"][0] = float(self._counters[1])
 
     @classmethod
     def example_inputs(cls, params, rng):
@@ -523,12 +544,23 @@ class ContextLandmarks(_Signatures):
     ML nearly uniform, every landmark reaching ~0.9 on one of 75 PoIs). A PoI that
     recruits a landmark enters ML through it alone.
 
+    (iv) Fan-out (not in the paper): a gist signature links to at most ``fanout`` =
+    F landmarks, its F strongest w_ik^G (a weaker link is pruned: w_ik^G = 0 on both
+    sides). On a route the robot revisits, an old signature keeps being read and
+    would gather the landmarks of every later image that reads it, so that the
+    landmarks computed per PoI would grow with the route; with F they are at most
+    N_cxt · F (the constant cost the paper claims). F = 64 never binds on the
+    74-panorama protocol of the experiments.
+
+    The whole panorama is one numba call (``context_kernels.landmarks_panorama_kernel``).
+
     Recruitment while ``learn`` is on: each valid PoI recruits a landmark unless one
     reaches ``reuse`` (1: only a perfect recognition, the paper's). Outputs:
     ``ww`` ML (N_L, N_A); ``count`` N_L; ``evaluated`` landmarks computed this step
     (all PoIs); ``recruited``.
 
-    Params: ``n_a``; ``sigma_azim`` [deg]; ``n_cxt``; ``reuse``; ``interpretations``.
+    Params: ``n_a``; ``sigma_azim`` [deg]; ``n_cxt``; ``reuse``; ``threshold``;
+    ``interpretations``; ``gist_capacity``; ``fanout`` F.
     """
 
     params = {"n_a": _N_A, "sigma_azim": _SIGMA_AZIM, "n_cxt": _N_CXT,
@@ -538,6 +570,10 @@ class ContextLandmarks(_Signatures):
                                  doc="recognition threshold RT: the similarity goes through "
                                      "f^RT(s) = [s − RT]⁺/(1 − RT) (0: none, the paper's eq. 3)"),
               "gist_capacity": Param(4096, int, low=1, doc="size of the gist group feeding `context`"),
+              "fanout": Param(64, int, low=1,
+                              doc="F, landmarks a gist signature links to at most (its F strongest "
+                                  "w_ik^G; not in the paper: bounds the landmarks computed per PoI by "
+                                  "N_cxt·F, the constant cost)"),
               "interpretations": Param(1, int, low=1,
                                        doc="landmarks per PoI entering ML: the most active (LPMP's "
                                            "competition; 000_561db3bc90fe481a.txt Tab. 1 'Nb. Int.')")}
@@ -552,7 +588,7 @@ class ContextLandmarks(_Signatures):
         "learn": Input(topologies=("modulation",), doc="> 0: learn the panorama's PoIs"),
     }
     default_size = 16384
-    state = ("prototypes", "lnk_g", "lnk_w", "lnk_n", "head", "ent_l", "ent_next", "n_ent")
+    state = ("prototypes", "lnk_g", "lnk_w", "lnk_n", "fan_l", "fan_w", "fan_n")
     main_output = "ww"
     outputs_doc = {"ww": "ML (N_L, N_A)", "count": "N_L", "evaluated": "landmarks computed this step",
                    "recruited": "landmarks recruited this step"}
@@ -583,10 +619,15 @@ class ContextLandmarks(_Signatures):
         self.lnk_w = np.zeros((cap, kc), np.float32)
         self.lnk_n = np.zeros(cap, np.int64)
         self._gcap = int(self.p.gist_capacity)
-        self.head = np.full(self._gcap, -1, np.int64)
-        self.ent_l = np.zeros(cap * kc, np.int64)
-        self.ent_next = np.zeros(cap * kc, np.int64)
-        self.n_ent = np.int64(0)
+        fo = int(self.p.fanout)
+        self.fan_l = np.zeros((self._gcap if self._use_context else 1, fo), np.int64)
+        self.fan_w = np.zeros(self.fan_l.shape, np.float32)
+        self.fan_n = np.zeros(self.fan_l.shape[0], np.int64)
+        self._res = np.zeros(4, np.int64)
+        self._G0 = np.zeros((1, max(n_gd, 1)), np.float32)
+        self._view0 = np.zeros(self._p, np.int64)
+        self._top0 = np.full((1, kc), -1, np.int64)
+        self._topv0 = np.zeros((1, kc), np.float32)
         self._gval = np.zeros(self._gcap, np.float32)
         self._stamp = np.zeros(cap, np.int64)
         self._stamp_id = 0
@@ -594,12 +635,9 @@ class ContextLandmarks(_Signatures):
         self._n_ld = int(n_ld)
         self._mask = np.ones(self._p, np.float32)
         self._az = np.zeros(self._p, np.float64)
-        self._counters = np.zeros(2, np.int64)
         self._cand_i = np.zeros(cap, np.int64)
         self._cand_l = np.zeros(cap, np.float32)
         self._cand_s = np.zeros(cap, np.float32)
-        self._none_top = np.full(kc, -1, np.int64)
-        self._none_val = np.zeros(kc, np.float32)
         self.shape = (cap,)
         return {"ww": Port((cap, self.p.n_a), np.float32), "count": Port((1,), np.float32),
                 "evaluated": Port((1,), np.float32), "recruited": Port((1,), np.float32)}
@@ -617,75 +655,40 @@ class ContextLandmarks(_Signatures):
         o = self.out
         self._reset_ww()
         X = self.x("descriptors")
+        if X.dtype != np.float32 or not X.flags.c_contiguous:
+            X = np.ascontiguousarray(X, np.float32)
         if self.has_input("mask"):
             self._mask[:] = np.asarray(self.x("mask")).reshape(-1)
         if self.has_input("azimuth"):
             self._az[:] = np.asarray(self.x("azimuth"), np.float64).reshape(-1)
-        view = np.asarray(self.x("view")).reshape(-1).astype(np.int64) if self.has_input("view") else None
-        G = self.x("global") if self._stack else None
+        view = (np.asarray(self.x("view")).reshape(-1).astype(np.int64)
+                if self.has_input("view") else self._view0)
+        G = np.ascontiguousarray(self.x("global"), np.float32) if self._stack else self._G0
         if self._use_context:
-            top = np.asarray(self.x("context"), np.int64)
-            topv = np.asarray(self.x("context_value"), np.float32)
+            top = np.ascontiguousarray(self.x("context"), np.int64)
+            topv = np.ascontiguousarray(self.x("context_value"), np.float32)
             mx = int(top.max()) if top.size else -1
             if mx >= 0:
                 self._grow_gist(mx)
+        else:
+            top, topv = self._top0, self._topv0
         learn = self.modulation("learn", 0.0) > 0.0
         a_all = CK.azimuth_cells(self._az, p.n_a, self._sigma)
-        self._counters[0] = 0
-        recruited = 0
-        for r in np.flatnonzero(self._mask > 0):
-            self._x[:self._n_ld] = X[r]
-            if G is not None:
-                self._x[self._n_ld:] = G[view[r]]
-            if self._use_context:
-                t_idx, t_val = top[view[r]], topv[view[r]]
-            else:
-                t_idx, t_val = self._none_top, self._none_val
-            self._stamp_id += 1
-            nc = CK.landmarks_poi_kernel(
-                self.prototypes, self._x, self.active, self._use_context, t_idx, t_val,
-                self.head, self.ent_l, self.ent_next, self.lnk_g, self.lnk_w, self.lnk_n, self._gval,
-                self._stamp, self._stamp_id, float(p.threshold), self._cand_i, self._cand_l, self._cand_s,
-                self._counters)
-            if nc:
-                c = int(np.argmax(self._cand_s[:nc]))
-                best, bi = float(self._cand_s[c]), int(self._cand_i[c])
-            else:
-                best, bi = -1.0, -1
-            if not learn or (bi >= 0 and best >= p.reuse):
-                self._n_touched = CK.winners_ww_kernel(self._cand_i, self._cand_l, nc, p.interpretations,
-                                                       self._ww, a_all[r], self._touched, self._flag,
-                                                       self._n_touched)
-                continue
-            new = self.recruit()
-            if new < 0:                               # capacity exhausted: recognition only
-                self._n_touched = CK.winners_ww_kernel(self._cand_i, self._cand_l, nc, p.interpretations,
-                                                       self._ww, a_all[r], self._touched, self._flag,
-                                                       self._n_touched)
-                continue
-            recruited += 1
-            self.prototypes[new] = self._x
-            act = 1.0
-            if self._use_context:
-                sel = t_idx >= 0
-                ks, ws = t_idx[sel], t_val[sel]
-                nl = ks.size
-                self.lnk_g[new, :nl] = ks
-                self.lnk_w[new, :nl] = ws
-                self.lnk_n[new] = nl
-                e0 = int(self.n_ent)
-                for q, k in enumerate(ks):           # ≤ N_cxt links: the inverted lists gist → landmarks
-                    e = e0 + q
-                    self.ent_l[e] = new
-                    self.ent_next[e] = self.head[k]
-                    self.head[k] = e
-                self.n_ent = np.int64(e0 + nl)
-                act = float((ws * ws).sum() / nl) if nl else 0.0
-            self._n_touched = CK.ww_update_kernel(self._ww, new, act, a_all[r], self._touched, self._flag,
-                                                  self._n_touched)
+        before = self.active
+        r = self._res
+        after = CK.landmarks_panorama_kernel(
+            self.prototypes, before, self.capacity, X, G, view, self._mask, self._n_ld, self._use_context,
+            self._stack, top, topv, self.fan_l, self.fan_w, self.fan_n, self.lnk_g, self.lnk_w, self.lnk_n,
+            self._gval, self._stamp, self._stamp_id, float(p.threshold), learn, float(p.reuse),
+            int(p.interpretations), a_all, self._ww, self._touched, self._flag, self._n_touched, self._x,
+            self._cand_i, self._cand_l, self._cand_s, r)
+        self._stamp_id = int(r[2])
+        self._n_touched = int(r[3])
+        for _ in range(after - before):                   # the engine's bookkeeping of the recruits
+            self.recruit()
         o["count"][0] = self.active
-        o["evaluated"][0] = float(self._counters[0])
-        o["recruited"][0] = recruited
+        o["evaluated"][0] = float(r[0])
+        o["recruited"][0] = float(r[1])
 
     @classmethod
     def example_inputs(cls, params, rng):
@@ -735,6 +738,12 @@ class ContextCategories(Group):
     once. ``novel`` = 1 when no cell reaches the vigilance (fed back with delay 1
     into ``place.learn_signal``: the next panorama learns). ``top`` the N_cxt best
     cells (for a downstream group's context). ``evaluated`` counts the cells computed.
+
+    Cost: without a ``context`` link (the contexts of Cxt_LP / Cxt_P, and every
+    variant's places but Cxt_LP's / Cxt_P's) eq. 6 is computed for every learned cell
+    (a numba scan with an in-place selection of the ⌈ρ_M W_i⌉ best couples, ~1 µs
+    per cell): linear in N_C, as in the paper, where only the local pathway is
+    restricted by N_cxt. With one, only the cells linked to the read contexts.
 
     Params: ``rho_m`` ρ_M; ``n_cxt`` N_cxt; ``vigilance`` v (runtime); ``learning``
     (runtime: false during exploration); ``prune``.

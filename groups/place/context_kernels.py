@@ -35,6 +35,145 @@ def block_mean_kernel(img, kappa, out):
                 out[u, v, c] *= inv
 
 
+@njit(nogil=True, cache=True, fastmath=True)
+def rgb_block_grey_kernel(img, kappa, block, grey):
+    """One pass over the RGB panorama: ``grey`` = BT.601 luma Y = 0.299 R + 0.587 G
+    + 0.114 B at full resolution (H, W), and ``block`` (H/κ, W/κ, 3) the mean of
+    R, G, B over each κ×κ block (remainder cropped). Equal to
+    ``luminance_kernel`` + ``block_mean_kernel`` (one read of the image instead of two)."""
+    h, w = grey.shape
+    hk, wk, nc = block.shape
+    inv = np.float32(1.0 / (kappa * kappa))
+    for u in range(hk):
+        for v in range(wk):
+            for c in range(3):
+                block[u, v, c] = 0.0
+    for i in range(h):
+        u = i // kappa
+        row = img[i]
+        g = grey[i]
+        for j in range(w):
+            g[j] = (np.float32(0.299) * row[j, 0] + np.float32(0.587) * row[j, 1]
+                    + np.float32(0.114) * row[j, 2])
+        if u >= hk:
+            continue
+        b = block[u]
+        for v in range(wk):
+            j0 = v * kappa
+            r0 = np.float32(0.0)
+            r1 = np.float32(0.0)
+            r2 = np.float32(0.0)
+            for j in range(j0, j0 + kappa):
+                r0 += row[j, 0]
+                r1 += row[j, 1]
+                r2 += row[j, 2]
+            b[v, 0] += r0
+            b[v, 1] += r1
+            b[v, 2] += r2
+    for u in range(hk):
+        for v in range(wk):
+            for c in range(3):
+                block[u, v, c] *= inv
+
+
+@njit(nogil=True, cache=True, fastmath=True)
+def _blur_row_wrap(src, g, pad, dst):
+    """dst = g ∗ src along the row, columns wrapped (``pad``: (W + 2R,) scratch)."""
+    w = src.shape[0]
+    r = g.shape[0] // 2
+    for j in range(w):
+        pad[r + j] = src[j]
+    for k in range(r):
+        pad[k] = src[(k - r) % w]
+        pad[r + w + k] = src[k % w]
+    c0 = g[r]
+    for j in range(w):
+        dst[j] = c0 * pad[r + j]
+    for k in range(1, r + 1):
+        ck = g[r + k]
+        lo = pad[r - k:r - k + w]
+        hi = pad[r + k:r + k + w]
+        for j in range(w):
+            dst[j] += ck * (lo[j] + hi[j])
+
+
+@njit(nogil=True, cache=True, fastmath=True)
+def _blur_col(img, i, g, acc):
+    """acc = (g ∗ img)[i, :] along the columns, rows edge-replicated."""
+    h, w = img.shape
+    r = g.shape[0] // 2
+    c = img[i]
+    c0 = g[r]
+    for j in range(w):
+        acc[j] = c0 * c[j]
+    for k in range(1, r + 1):
+        up = img[max(i - k, 0)]
+        dn = img[min(i + k, h - 1)]
+        ck = g[r + k]
+        for j in range(w):
+            acc[j] += ck * (up[j] + dn[j])
+
+
+@njit(nogil=True, cache=True, fastmath=True)
+def dog_decimated_kernel(img, gs, gh, out, half, half_v, lhalf, acc, row, pad, c0, c1, fx, i0, i1):
+    """out[i0:i1] ≈ (G_σs ∗ img − G_σl ∗ img)[i0:i1] (columns wrapped, rows
+    edge-replicated; other rows 0), the wide Gaussian at half resolution:
+
+        H = 2×2 block means of img;  L = G_σh ∗ H  with σ_h = √(σ_l² − 1/4) / 2
+        (the block mean's own variance 1/4 px²);  G_σl ∗ img ≈ bilinear upsampling of L,
+
+    the narrow one at full resolution (``gs``, its own support). For σ_l = 8 px
+    the error is ~1.2 % of max |D| on campus gradients (≤ 3 % on blurred noise) and
+    the cost ~60 % of the full-resolution filter. ``half``, ``half_v`` (H/2, W/2), ``lhalf`` (H/2, W) scratch;
+    ``acc``, ``row`` (W,); ``pad`` (W + 2·max(R),); ``c0``, ``c1``, ``fx`` (W,) the
+    two half-resolution columns of each column and the weight of the second."""
+    h, w = img.shape
+    h2, w2 = half.shape
+    for u in range(h2):
+        a = img[2 * u]
+        b = img[min(2 * u + 1, h - 1)]
+        hu = half[u]
+        for v in range(w2):
+            hu[v] = np.float32(0.25) * (a[2 * v] + a[2 * v + 1] + b[2 * v] + b[2 * v + 1])
+    u_lo = max(i0 // 2 - 1, 0)
+    u_hi = min((i1 + 1) // 2 + 1, h2)
+    for u in range(u_lo, u_hi):
+        _blur_col(half, u, gh, half_v[u])
+        _blur_row_wrap(half_v[u], gh, pad[:w2 + gh.shape[0]], row[:w2])
+        lu = lhalf[u]                    # upsampled along the columns once per half-resolution row
+        for j in range(w):
+            lu[j] = row[c0[j]] + fx[j] * (row[c1[j]] - row[c0[j]])
+    for i in range(h):
+        if i < i0 or i >= i1:
+            o = out[i]
+            for j in range(w):
+                o[j] = 0.0
+    for i in range(i0, i1):
+        _blur_col(img, i, gs, acc)
+        _blur_row_wrap(acc, gs, pad[:w + gs.shape[0]], row)
+        y = 0.5 * i - 0.25
+        u0 = int(math.floor(y))
+        fy = np.float32(y - u0)
+        ua = min(max(u0, 0), h2 - 1)
+        ub = min(max(u0 + 1, 0), h2 - 1)
+        la = lhalf[ua]
+        lb = lhalf[ub]
+        o = out[i]
+        for j in range(w):
+            o[j] = row[j] - (la[j] + fy * (lb[j] - la[j]))
+
+
+def decimated_columns(w: int):
+    """For ``dog_decimated_kernel``: column j of the full image sits at
+    x = j/2 − 1/4 of the half-resolution one; its two neighbours (wrapped) and the
+    weight of the second."""
+    x = 0.5 * np.arange(w) - 0.25
+    c0 = np.floor(x).astype(np.int64)
+    fx = (x - c0).astype(np.float32)
+    w2 = w // 2
+    return np.mod(c0, w2), np.mod(c0 + 1, w2), fx
+
+
 @njit(nogil=True, cache=True)
 def view_windows_kernel(prof, starts, nw, valid, minmax, out):
     """out[v, c·nw + t] = prof[c, (starts[v] + t) mod W] for the valid views,
@@ -122,35 +261,6 @@ def azimuth_cells(theta: np.ndarray, n_a: int, sigma: float) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- signatures
 @njit(nogil=True, cache=True)
-def topk_rows_kernel(dist, active, valid, k, idx, val):
-    """Per valid row r: the k largest g = 1 − dist[r, :active] (ties: lower index
-    first) in idx[r], val[r] (−1 / 0 padded), by k selection passes (k = N_cxt small)."""
-    for r in range(dist.shape[0]):
-        for q in range(k):
-            idx[r, q] = -1
-            val[r, q] = 0.0
-        if valid[r] <= 0.0:
-            continue
-        prev_v = np.inf
-        prev_i = -1
-        for q in range(min(k, active)):
-            bv = -np.inf
-            bi = -1
-            for j in range(active):
-                g = 1.0 - dist[r, j]
-                after = g < prev_v or (g == prev_v and j > prev_i)
-                if after and (g > bv or (g == bv and j < bi)):
-                    bv = g
-                    bi = j
-            if bi < 0:
-                break
-            idx[r, q] = bi
-            val[r, q] = bv
-            prev_v = bv
-            prev_i = bi
-
-
-@njit(nogil=True, cache=True)
 def ww_update_kernel(m, row, act, a, touched, flag, n_touched):
     """W-W map max update of eq. (5) for one signature: m[row, :] =
     max(m[row, :], act · a); rows touched this panorama are listed for the reset R."""
@@ -193,65 +303,6 @@ def _f_rt(s, rt):
 
 
 @njit(nogil=True, cache=True)
-def landmarks_poi_kernel(proto, x, active, use_context, top_idx, top_val, head, ent_l, ent_next,
-                         lnk_g, lnk_w, lnk_n, gval, stamp, stamp_id, rt, cand_i, cand_l, cand_s, counters):
-    """One point of interest: the landmark activities of eq. (3).
-
-    With context: only the landmarks linked to one of the N_cxt best gist
-    signatures of the PoI's image (``top_idx``/``top_val``) are computed,
-
-        l_i = [Σ_{k ∈ links_i} w_ik^G · g_k] / |links_i| × (1 − mean_j |w_ij^LD − d_j^l|),
-        g_k = 0 unless k is one of the N_cxt read gist signatures,
-
-    (the sum of the q-th maxima of w_ik^G g_k over q ≤ N_cxt, averaged over the
-    links the landmark was learned with). Without: every learned landmark,
-    l_i = 1 − mean_j |w_ij^LD − d_j^l|. With a recognition threshold RT > 0 the
-    similarity s goes through f^RT(s) = [s − RT]⁺ / (1 − RT) first. The computed landmarks, their l and their
-    similarity go to ``cand_i``, ``cand_l``, ``cand_s``; returns their number;
-    ``counters[0]`` += landmarks evaluated."""
-    n = 0
-    if use_context:
-        for q in range(top_idx.shape[0]):
-            k = top_idx[q]
-            if k >= 0:
-                gval[k] = top_val[q]
-        for q in range(top_idx.shape[0]):
-            k = top_idx[q]
-            if k < 0:
-                continue
-            e = head[k]
-            while e >= 0:
-                i = ent_l[e]
-                e = ent_next[e]
-                if stamp[i] == stamp_id:
-                    continue
-                stamp[i] = stamp_id
-                s = 0.0
-                nl = lnk_n[i]
-                for r in range(nl):
-                    s += lnk_w[i, r] * gval[lnk_g[i, r]]
-                f = s / nl if nl > 0 else 0.0
-                sim = 1.0 - _mean_abs(proto[i], x)
-                cand_i[n] = i
-                cand_l[n] = f * _f_rt(sim, rt)
-                cand_s[n] = sim
-                n += 1
-        for q in range(top_idx.shape[0]):
-            k = top_idx[q]
-            if k >= 0:
-                gval[k] = 0.0
-    else:
-        for i in range(active):
-            sim = 1.0 - _mean_abs(proto[i], x)
-            cand_i[n] = i
-            cand_l[n] = _f_rt(sim, rt)
-            cand_s[n] = sim
-            n += 1
-    counters[0] += n
-    return n
-
-
-@njit(nogil=True, cache=True)
 def winners_ww_kernel(cand_i, cand_l, n, keep, ml, a, touched, flag, n_touched):
     """The ``keep`` most active computed landmarks of a PoI (ties: first computed)
     enter the W-W map: ML[i, :] = max(ML[i, :], l_i · a) (eq. 5). Returns the
@@ -280,7 +331,367 @@ def winners_ww_kernel(cand_i, cand_l, n, keep, ml, a, touched, flag, n_touched):
     return n_touched
 
 
+#: Widths of the blocks of the L1 lower bounds that prune the gist scan
+#: (:func:`gist_topk_row`): Σ_j |w_j − d_j| ≥ Σ_t |Σ_{j∈t} w_j − Σ_{j∈t} d_j| for any
+#: partition into blocks t; fine blocks of 8 components nested in coarse blocks of 32.
+#: On campus allprof descriptors (770 components) the coarse bound leaves ~7 % of the
+#: signatures, the fine one ~0.6 %, for the 7-th best distance.
+GIST_BLOCK = 8
+GIST_COARSE = 4                     # fine blocks per coarse block
+
+
+@njit(nogil=True, cache=True, fastmath=True)
+def block_sums_kernel(x, b, out):
+    """out[t] = Σ_{j = t·b}^{t·b + b − 1} x[j] (the last block may be shorter)."""
+    n = x.shape[0]
+    for t in range(out.shape[0]):
+        s = np.float32(0.0)
+        for j in range(t * b, min(t * b + b, n)):
+            s += x[j]
+        out[t] = s
+
+
+@njit(nogil=True, cache=True, fastmath=True)
+def gist_bounds_kernel(x, b, c, fine, coarse):
+    """The fine (width b) and coarse (c fine blocks) block sums of one descriptor."""
+    block_sums_kernel(x, b, fine)
+    block_sums_kernel(fine, c, coarse)
+
+
+@njit(nogil=True, cache=True, fastmath=True, inline="always")
+def _l1_sum(a, b):
+    s = np.float32(0.0)
+    for j in range(a.shape[0]):
+        s += abs(a[j] - b[j])
+    return s
+
+
+@njit(nogil=True, cache=True)
+def _insert_best(bd, bi, d, i):
+    """Insert (d, i) in the ascending list (bd, bi) (ties: lower index first) if it
+    beats the last entry; the list keeps its length."""
+    k = bd.shape[0]
+    if d > bd[k - 1] or (d == bd[k - 1] and i >= bi[k - 1] and bi[k - 1] >= 0):
+        return
+    q = k - 1
+    while q > 0 and (d < bd[q - 1] or (d == bd[q - 1] and i < bi[q - 1])):
+        bd[q] = bd[q - 1]
+        bi[q] = bi[q - 1]
+        q -= 1
+    bd[q] = d
+    bi[q] = i
+
+
+@njit(nogil=True, cache=True, fastmath=True)
+def gist_topk_row(proto, pfine, pcoarse_t, active, x, xfine, xcoarse, k, lb, n_pre, bd, bi, sd, si, idx, val):
+    """The k best gist signatures g_i = 1 − (1/N_GD) Σ_j |w_ij − d_j| (eq. 1) of one
+    image, exactly (ties: lower index first), without computing every g_i: the
+    coarse block lower bound LB_i ≤ Σ_j |w_ij − d_j| is computed for all (N_GD/32
+    terms), the k smallest seed the list, then a signature is computed only if its
+    coarse and then fine (N_GD/8 terms) bounds do not exceed the k-th best exact
+    distance. ``lb[:n_pre]``: coarse bounds given (``lb`` is overwritten);
+    ``bd``/``bi``, ``sd``/``si``: (≥ k,) scratch. Writes idx/val (−1 / 0 padded);
+    returns the number of exact g_i computed."""
+    for q in range(k):
+        idx[q] = -1
+        val[q] = 0.0
+    if active <= 0:
+        return 0
+    inv = np.float32(1.0 / x.shape[0])
+    kk = min(k, active)
+    for q in range(k):
+        bd[q] = np.inf                    # first: the kk smallest bounds (one pass, small sorted list)
+        bi[q] = -1
+    for i in range(active):
+        if i < n_pre:
+            v = lb[i]                     # computed beforehand (``gist_panorama_kernel``)
+        else:
+            v = np.float32(0.0)
+            for t in range(xcoarse.shape[0]):
+                v += abs(pcoarse_t[t, i] - xcoarse[t])
+            lb[i] = v
+        if v < bd[kk - 1] or bi[kk - 1] < 0:
+            _insert_best(bd[:kk], bi[:kk], v, i)
+    n_exact = 0
+    for q in range(kk):                   # their exact distances seed the list
+        sd[q] = _l1_sum(proto[bi[q]], x)
+        si[q] = bi[q]
+        n_exact += 1
+    for q in range(k):
+        bd[q] = np.inf
+        bi[q] = -1
+    for q in range(kk):
+        _insert_best(bd[:kk], bi[:kk], sd[q], si[q])
+    for q in range(kk):
+        lb[bi[q]] = -1.0                  # done
+    slack = np.float32(1.0001)
+    for i in range(active):
+        v = lb[i]
+        if v < 0.0:
+            continue
+        thr = bd[kk - 1] * slack + np.float32(1e-4)
+        if v > thr:
+            continue
+        if _l1_sum(pfine[i], xfine) > thr:
+            continue
+        n_exact += 1
+        _insert_best(bd[:kk], bi[:kk], _l1_sum(proto[i], x), i)
+    for q in range(kk):
+        idx[q] = bi[q]
+        val[q] = 1.0 - bd[q] * inv
+    return n_exact
+
+
+@njit(nogil=True, cache=True, fastmath=True)
+def gist_panorama_kernel(proto, pfine, pcoarse_t, active, cap, X, mask, learn, reuse, k, b, c, xfine, xcoarse,
+                         lb, bd, bi, top, topv, counters):
+    """Eqs. (1)–(2) for the images of one panorama: each valid image v gets its k = N_cxt
+    best signatures (``gist_topk_row``); while ``learn``, the images are taken in
+    order and each recruits a signature (w ← d^g, so g = 1: first of its list) unless
+    its best g ≥ ``reuse``, seeing those recruited before it. ``counters`` =
+    [g_i computed exactly, signatures recruited]. ``xfine`` / ``xcoarse`` (V, ·) the
+    images' block sums, ``lb`` (V, ≥ N_G) scratch. Returns the new number of signatures."""
+    counters[0] = 0
+    counters[1] = 0
+    nv = X.shape[0]
+    a0 = active
+    for r in range(nv):
+        if mask[r] > 0.0:
+            gist_bounds_kernel(X[r], b, c, xfine[r], xcoarse[r])
+    for r in range(nv):                   # the coarse bounds of all signatures, vectorised over them
+        lr = lb[r]
+        for i in range(a0):
+            lr[i] = 0.0
+    for t in range(pcoarse_t.shape[0]):   # (coarse sums stored transposed: (blocks, N_G))
+        row = pcoarse_t[t]
+        for r in range(nv):
+            if mask[r] > 0.0:
+                xv = xcoarse[r, t]
+                lr = lb[r]
+                for i in range(a0):
+                    lr[i] += abs(row[i] - xv)
+    for r in range(nv):
+        for q in range(k):
+            top[r, q] = -1
+            topv[r, q] = 0.0
+        if mask[r] <= 0.0:
+            continue
+        x = X[r]
+        counters[0] += gist_topk_row(proto, pfine, pcoarse_t, active, x, xfine[r], xcoarse[r], k, lb[r], a0,
+                                     bd, bi, bd[k:], bi[k:], top[r], topv[r])
+        if not learn:
+            continue
+        if active > 0 and top[r, 0] >= 0 and topv[r, 0] >= reuse:
+            continue
+        if active >= cap:
+            continue
+        new = active
+        active += 1
+        counters[1] += 1
+        proto[new, :] = x
+        pfine[new, :] = xfine[r]
+        pcoarse_t[:, new] = xcoarse[r]
+        for q in range(k - 1, 0, -1):
+            top[r, q] = top[r, q - 1]
+            topv[r, q] = topv[r, q - 1]
+        top[r, 0] = new
+        topv[r, 0] = 1.0
+    return active
+
+
+@njit(nogil=True, cache=True)
+def mg_update_kernel(ww, top, topv, a, mask, rt, touched, flag, n_touched):
+    """MG of eq. (5) for one panorama: MG[k, :] = max(MG[k, :], f^RT(g_k) · a(θ_v)) over
+    the valid images v and their read signatures k (f^RT(g) = [g − RT]⁺/(1 − RT),
+    RT = 0: g itself); a read value ≤ 0 after f^RT is dropped (top = −1).
+    Returns the new number of touched rows."""
+    for r in range(top.shape[0]):
+        for q in range(top.shape[1]):
+            if mask[r] <= 0.0:
+                top[r, q] = -1
+                topv[r, q] = 0.0
+                continue
+            if rt > 0.0:
+                v = topv[r, q] - rt
+                topv[r, q] = v / (1.0 - rt) if v > 0.0 else 0.0
+            if topv[r, q] <= 0.0:
+                top[r, q] = -1
+            kq = top[r, q]
+            if kq >= 0:
+                n_touched = ww_update_kernel(ww, kq, topv[r, q], a[r], touched, flag, n_touched)
+    return n_touched
+
+
+@njit(nogil=True, cache=True)
+def fanout_insert(fan_l, fan_w, fan_n, lnk_g, lnk_w, lnk_n, k, i, w):
+    """The link gist k → landmark i (weight w = w_ik^G) enters k's list of at most F
+    links (``fan_l``/``fan_w`` (N_G, F)); when the list is full, the weakest link is
+    pruned (its weight set to 0 on the landmark's side too) if w is stronger, else
+    the new link is (the landmark keeps w_ik^G = 0). F bounds the landmarks one read
+    gist signature brings (constant cost). Returns True if the link was kept."""
+    f = fan_l.shape[1]
+    n = fan_n[k]
+    if n < f:
+        fan_l[k, n] = i
+        fan_w[k, n] = w
+        fan_n[k] = n + 1
+        return True
+    m = 0
+    for e in range(1, f):
+        if fan_w[k, e] < fan_w[k, m]:
+            m = e
+    if w > fan_w[k, m]:
+        j = fan_l[k, m]
+        for r in range(lnk_n[j]):
+            if lnk_g[j, r] == k:
+                lnk_w[j, r] = 0.0
+        fan_l[k, m] = i
+        fan_w[k, m] = w
+        return True
+    for r in range(lnk_n[i]):
+        if lnk_g[i, r] == k:
+            lnk_w[i, r] = 0.0
+    return False
+
+
+@njit(nogil=True, cache=True, fastmath=True)
+def landmarks_panorama_kernel(proto, active, cap, X, G, view, mask, n_ld, use_context, stack, top, topv,
+                              fan_l, fan_w, fan_n, lnk_g, lnk_w, lnk_n, gval, stamp, stamp_id, rt, learn,
+                              reuse, keep, a_all, ww, touched, flag, n_touched, x, cand_i, cand_l, cand_s,
+                              res):
+    """Eqs. (3)–(5) for all the points of interest of one panorama, in order.
+
+    Per valid PoI r (descriptor X[r], concatenated with G[view[r]] when ``stack``):
+    with context, only the landmarks in the lists of the N_cxt read gist signatures
+    of its image are computed, l_i = [Σ_{k∈links_i} w_ik^G g_k] / |links_i| ×
+    f^RT(1 − mean_j |w_ij^LD − d_j|); without, every learned landmark, l_i = f^RT(sim).
+    While ``learn`` a PoI whose best similarity is below ``reuse`` recruits a landmark
+    (w^LD ← d^l; w_ik^G = g_k for the read signatures, through ``fanout_insert``;
+    activity Σ w² / |links|) which alone enters ML; otherwise its ``keep`` most active
+    computed landmarks enter ML (eq. 5). ``res`` = [evaluated, recruited, stamp_id,
+    n_touched]. Returns the new number of landmarks."""
+    evaluated = 0
+    recruited = 0
+    inv = np.float32(1.0 / x.shape[0])
+    for r in range(X.shape[0]):
+        if mask[r] <= 0.0:
+            continue
+        for j in range(n_ld):
+            x[j] = X[r, j]
+        if stack:
+            gv = G[view[r]]
+            for j in range(gv.shape[0]):
+                x[n_ld + j] = gv[j]
+        stamp_id += 1
+        n = 0
+        if use_context:
+            t = top[view[r]]
+            tv = topv[view[r]]
+            for q in range(t.shape[0]):
+                if t[q] >= 0:
+                    gval[t[q]] = tv[q]
+            for q in range(t.shape[0]):
+                kq = t[q]
+                if kq < 0:
+                    continue
+                for e in range(fan_n[kq]):
+                    i = fan_l[kq, e]
+                    if stamp[i] == stamp_id:
+                        continue
+                    stamp[i] = stamp_id
+                    s = 0.0
+                    nl = lnk_n[i]
+                    for rr in range(nl):
+                        s += lnk_w[i, rr] * gval[lnk_g[i, rr]]
+                    f = s / nl if nl > 0 else 0.0
+                    sim = 1.0 - _l1_sum(proto[i], x) * inv
+                    cand_i[n] = i
+                    cand_l[n] = f * _f_rt(sim, rt)
+                    cand_s[n] = sim
+                    n += 1
+            for q in range(t.shape[0]):
+                if t[q] >= 0:
+                    gval[t[q]] = 0.0
+        else:
+            for i in range(active):
+                sim = 1.0 - _l1_sum(proto[i], x) * inv
+                cand_i[n] = i
+                cand_l[n] = _f_rt(sim, rt)
+                cand_s[n] = sim
+                n += 1
+        evaluated += n
+        best = -1.0
+        bi = -1
+        for c in range(n):
+            if cand_s[c] > best:
+                best = cand_s[c]
+                bi = cand_i[c]
+        if (not learn) or (bi >= 0 and best >= reuse) or active >= cap:
+            n_touched = winners_ww_kernel(cand_i, cand_l, n, keep, ww, a_all[r], touched, flag, n_touched)
+            continue
+        new = active
+        active += 1
+        recruited += 1
+        for j in range(x.shape[0]):
+            proto[new, j] = x[j]
+        act = 1.0
+        if use_context:
+            t = top[view[r]]
+            tv = topv[view[r]]
+            nl = 0
+            for q in range(t.shape[0]):
+                if t[q] >= 0:
+                    lnk_g[new, nl] = t[q]
+                    lnk_w[new, nl] = tv[q]
+                    nl += 1
+            lnk_n[new] = nl
+            s = 0.0
+            for q in range(nl):
+                s += lnk_w[new, q] * lnk_w[new, q]
+            act = s / nl if nl > 0 else 0.0
+            for q in range(nl):
+                fanout_insert(fan_l, fan_w, fan_n, lnk_g, lnk_w, lnk_n, lnk_g[new, q], new, lnk_w[new, q])
+        n_touched = ww_update_kernel(ww, new, act, a_all[r], touched, flag, n_touched)
+    res[0] = evaluated
+    res[1] = recruited
+    res[2] = stamp_id
+    res[3] = n_touched
+    return active
+
+
 # ----------------------------------------------------------------------------- categories
+@njit(nogil=True, cache=True)
+def _select_smallest(a, n, kk):
+    """Reorder a[:n] in place so that a[:kk] holds its kk smallest values (Hoare
+    quickselect, median-of-three pivot)."""
+    lo = 0
+    hi = n - 1
+    t = kk - 1
+    while lo < hi:
+        mid = (lo + hi) // 2
+        x, y, z = a[lo], a[mid], a[hi]
+        piv = max(min(x, y), min(max(x, y), z))
+        i = lo
+        j = hi
+        while i <= j:
+            while a[i] < piv:
+                i += 1
+            while a[j] > piv:
+                j -= 1
+            if i <= j:
+                tmp = a[i]
+                a[i] = a[j]
+                a[j] = tmp
+                i += 1
+                j -= 1
+        if t <= j:
+            hi = j
+        elif t >= i:
+            lo = i
+        else:
+            break
+
+
 @njit(nogil=True, cache=True)
 def category_kernel(ptr, pat_j, pat_w, m, rho, cells, n_cells, scratch, out):
     """Eqs. (6)/(7) without the contextual term: for each cell i in ``cells``,
@@ -301,15 +712,14 @@ def category_kernel(ptr, pat_j, pat_w, m, rho, cells, n_cells, scratch, out):
         kk = int(math.ceil(w * rho - 1e-9))
         if kk < 1:
             kk = 1
+        acc = 0.0
         if kk >= w:
-            acc = 0.0
             for r in range(w):
                 acc += scratch[r]
         else:
-            part = np.partition(scratch[:w], kk - 1)
-            acc = 0.0
+            _select_smallest(scratch, w, kk)          # in place: no allocation per cell
             for r in range(kk):
-                acc += part[r]
+                acc += scratch[r]
         out[i] = 1.0 - acc / min(kk, w)
 
 
