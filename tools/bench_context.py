@@ -11,7 +11,10 @@ network (the start) and the long-run one (the end) are timed in alternating
 windows of ``chunk`` panoramas, so that a change of the machine's load between
 the two does not show as a change of cost. Keys:
 
-- ``cxt_lp_pano_per_s_start`` / ``_end``: whole network, live rendering included;
+- ``cxt_lp_pano_per_s_start`` / ``_end``: whole network, live rendering included,
+  run with ``prefetch`` (the robot, camera and image descriptors of step t+1 on a
+  second thread while the rest computes step t; the same numbers);
+  ``cxt_lp_serial_*`` the same without it;
 - ``cxt_lp_model_pano_per_s_start`` / ``_end``: the same windows without the
   world render (the ``camera`` group's time subtracted — the model's own cost);
 - ``cxt_lp_ms_start_<group>`` / ``cxt_lp_ms_end_<group>``: per-group ms per panorama;
@@ -33,14 +36,14 @@ from neurosim.network import build  # noqa: E402
 from neurosim.spec import load_spec  # noqa: E402
 
 
-def _build(network, panoramas, period, n_views):
+def _build(network, panoramas, period, n_views, prefetch):
     n_places = panoramas // period + 8
     ov = {"world": "campus", "vigilance": 0.0, "places": n_places, "contexts": n_places,
           "gists": n_places * n_views + 64, "landmarks": n_places * n_views * 5 + 64, "n_views": n_views,
           "groups.learn.params.period": period,
           "groups.robot.params.trajectory": "line", "groups.robot.params.step": 0.1,
           "groups.robot.params.repeat": 2 + panoramas // 250}
-    return build(load_spec(ROOT / "networks" / f"{network}.yaml", ov, record=[]), seed=0)
+    return build(load_spec(ROOT / "networks" / f"{network}.yaml", ov, record=[]), seed=0, prefetch=prefetch)
 
 
 class _Window:
@@ -57,31 +60,30 @@ class _Window:
     def run(self, net, steps):
         net.reset_timings()
         t = time.perf_counter()
-        for _ in range(steps):
-            net.step()
-            self.ev_l += float(net.groups["landmarks"].out["evaluated"][0])
-            self.ev_p += float(net.groups["places"].out["evaluated"][0])
-            if "gist" in net.groups:
-                self.ev_g += float(net.groups["gist"].out["evaluated"][0])
+        net.run(steps, on_step=self._count)   # (run, not step: prefetching needs the horizon)
         self.dt += time.perf_counter() - t
         self.n += steps
         for k, v in net.timings().items():
             if "total_s" in v:
                 self.split[k] = self.split.get(k, 0.0) + v["total_s"]
 
+    def _count(self, net):
+        self.ev_l += float(net.groups["landmarks"].out["evaluated"][0])
+        self.ev_p += float(net.groups["places"].out["evaluated"][0])
+        if "gist" in net.groups:
+            self.ev_g += float(net.groups["gist"].out["evaluated"][0])
+
     def ms(self):
         return {k.strip("[]").replace(" ", "_"): 1e3 * v / self.n for k, v in self.split.items()}
 
 
 def network_run(panoramas: int, period: int, network: str = "cxt_lp", prefix: str = "cxt_lp",
-                n_views: int = 7, chunk: int = 10, rounds: int = 8) -> dict:
+                n_views: int = 7, chunk: int = 10, rounds: int = 8, prefetch: bool = True) -> dict:
     window = chunk * rounds
-    late = _build(network, panoramas, period, n_views)
-    while late.step_count < panoramas - window:
-        late.step()
-    fresh = _build(network, panoramas, period, n_views)
-    for _ in range(3):                                   # numba dispatch, first allocations
-        fresh.step()
+    late = _build(network, panoramas, period, n_views, prefetch)
+    late.run(max(0, panoramas - window))
+    fresh = _build(network, panoramas, period, n_views, prefetch)
+    fresh.run(3)                                         # numba dispatch, first allocations
     start, end = _Window(), _Window()
     for _ in range(rounds):                              # alternate: the same load for both
         start.run(fresh, chunk)
@@ -111,7 +113,12 @@ def network_run(panoramas: int, period: int, network: str = "cxt_lp", prefix: st
 
 
 def run(quick: bool = False) -> dict:
-    return network_run(200 if quick else 2000, 4, rounds=4 if quick else 8)
+    n, rounds = (200, 4) if quick else (2000, 8)
+    out = network_run(n, 4, rounds=rounds)
+    out.update(network_run(n, 4, prefix="cxt_lp_serial", rounds=rounds, prefetch=False))
+    for tag in ("start", "end"):
+        out[f"cxt_lp_prefetch_speedup_{tag}"] = out[f"cxt_lp_pano_per_s_{tag}"] / out[f"cxt_lp_serial_pano_per_s_{tag}"]
+    return out
 
 
 if __name__ == "__main__":
