@@ -219,7 +219,7 @@ def _dog_row_v7(t1, t2, g1, g2, i, h, o):
 
 
 @njit(nogil=True, cache=True, error_model="numpy", fastmath={"contract"})
-def dog_kernel(img, g1, g2, wrap, out, t1, t2, prow, i0, i1):
+def dog_kernel(img, g1, g2, wrap, out, t1, t2, prow, i0, i1, fast=True):
     """out[i0:i1] = (G_σ1 ∗ img − G_σ2 ∗ img)[i0:i1] with the separable windows
     g1, g2 (same odd length 2R + 1); along x the rows wrap (``wrap``) or are
     edge-replicated, along y edge-replicated. Rows outside [i0, i1) are set to 0.
@@ -229,8 +229,10 @@ def dog_kernel(img, g1, g2, wrap, out, t1, t2, prow, i0, i1):
     just before the first output row that needs it, so the working set stays in
     L2. ``prow``: (W + 2R,) scratch. 15-tap windows (Tab. 1) take one sweep per
     row and pass (:func:`_dog_row_h7`, :func:`_dog_row_v7`: every tap accumulated
-    in registers, the same operations in the same order as the generic loops)."""
+    in registers, the same operations in the same order as the generic loops;
+    ``fast=False`` keeps the generic loops: the tests' bit-exact reference)."""
     h, w = img.shape
+    fast15 = fast and g1.size == 15
     n = g1.size
     r = n // 2
     for i in range(h):
@@ -243,85 +245,14 @@ def dog_kernel(img, g1, g2, wrap, out, t1, t2, prow, i0, i1):
         need = min(i + r, h - 1)
         while done < need:
             done += 1
-            if n == 15:
+            if fast15:
                 _dog_row_h7(img[done], g1, g2, wrap, prow, t1[done % n], t2[done % n])
             else:
                 _dog_row_h(img[done], g1, g2, wrap, prow, t1[done % n], t2[done % n])
         o = out[i]
-        if n == 15:
+        if fast15:
             _dog_row_v7(t1, t2, g1, g2, i, h, o)
             continue
-        c1 = g1[r]
-        c2 = g2[r]
-        a = t1[i % n]
-        b = t2[i % n]
-        for j in range(w):
-            o[j] = c1 * a[j] - c2 * b[j]
-        # two pairs of rows per sweep of the output row (fewer read-modify-writes)
-        k = 0
-        while k + 1 < r:
-            up = max(i - r + k, 0) % n
-            dn = min(i + r - k, h - 1) % n
-            up2 = max(i - r + k + 1, 0) % n
-            dn2 = min(i + r - k - 1, h - 1) % n
-            c1 = g1[k]
-            c2 = g2[k]
-            e1 = g1[k + 1]
-            e2 = g2[k + 1]
-            au = t1[up]
-            ad = t1[dn]
-            au2 = t1[up2]
-            ad2 = t1[dn2]
-            for j in range(w):
-                o[j] += c1 * (au[j] + ad[j]) + e1 * (au2[j] + ad2[j])
-            bu = t2[up]
-            bd = t2[dn]
-            bu2 = t2[up2]
-            bd2 = t2[dn2]
-            for j in range(w):
-                o[j] -= c2 * (bu[j] + bd[j]) + e2 * (bu2[j] + bd2[j])
-            k += 2
-        if k < r:
-            up = max(i - r + k, 0) % n
-            dn = min(i + r - k, h - 1) % n
-            c1 = g1[k]
-            c2 = g2[k]
-            au = t1[up]
-            ad = t1[dn]
-            bu = t2[up]
-            bd = t2[dn]
-            for j in range(w):
-                o[j] += c1 * (au[j] + ad[j]) - c2 * (bu[j] + bd[j])
-
-
-@njit(nogil=True, cache=True, error_model="numpy", fastmath={"contract"})
-def dog_kernel_previous(img, g1, g2, wrap, out, t1, t2, prow, i0, i1):
-    """The generic kernel before the 15-tap fast path of :func:`dog_kernel` (kept
-    as the tests' bit-exact reference).
-
-    out[i0:i1] = (G_σ1 ∗ img − G_σ2 ∗ img)[i0:i1] with the separable windows
-    g1, g2 (same odd length 2R + 1); along x the rows wrap (``wrap``) or are
-    edge-replicated, along y edge-replicated. Rows outside [i0, i1) are set to 0.
-
-    Streaming: the horizontal results of image row y live in row y mod (2R + 1)
-    of the ring buffers ``t1``, ``t2`` ((2R + 1, W)) and each row is filtered once,
-    just before the first output row that needs it, so the working set stays in
-    L2. ``prow``: (W + 2R,) scratch."""
-    h, w = img.shape
-    n = g1.size
-    r = n // 2
-    for i in range(h):
-        if i < i0 or i >= i1:
-            o = out[i]
-            for j in range(w):
-                o[j] = 0.0
-    done = max(i0 - r, 0) - 1               # last image row filtered horizontally
-    for i in range(i0, i1):
-        need = min(i + r, h - 1)
-        while done < need:
-            done += 1
-            _dog_row_h(img[done], g1, g2, wrap, prow, t1[done % n], t2[done % n])
-        o = out[i]
         c1 = g1[r]
         c2 = g2[r]
         a = t1[i % n]

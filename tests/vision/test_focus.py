@@ -73,10 +73,10 @@ def test_dog_kernel_is_bit_identical_to_the_previous_kernel(shape, wrap, sigmas)
     ring = (2 * r + 1, shape[1])
     for i0, i1 in ((0, shape[0]), (min(19, shape[0] // 3), max(shape[0] - 19, shape[0] - shape[0] // 4))):
         got, want = np.full(shape, 7.0, np.float32), np.full(shape, -7.0, np.float32)
-        for fn, out in ((F.dog_kernel, got), (F.dog_kernel_previous, want)):
+        for fast, out in ((True, got), (False, want)):
             scratch = (np.zeros(ring, np.float32), np.zeros(ring, np.float32),
                        np.zeros(shape[1] + 2 * r, np.float32))
-            fn(img, g1, g2, wrap, out, *scratch, i0, i1)
+            F.dog_kernel(img, g1, g2, wrap, out, *scratch, i0, i1, fast)
         assert np.array_equal(got, want), (i0, i1, float(np.abs(got - want).max()))
 
 
