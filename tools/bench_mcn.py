@@ -34,6 +34,8 @@ index by input bit — and with the grouped kernel on 2 threads; candidates are
 checked identical. ``mcn_bitset_fps_at_1000`` runs the previous layout
 (``layout='bitset'``) from frame 0 on the same inputs, whose winners are
 checked identical to the grouped run's at every frame up to 1,000.
+``mcn_2threads_fps_at_N`` and ``mcn_real_2threads_fps_at_N`` repeat the two runs
+with ``threads: 2`` (the overlap split over both cores; the same winners).
 
 GCN: ms per step at 100×100×18 with one packet (sparse path, moving at 10 Hz
 odometry speeds) and with several packets (the dense fallback:
@@ -259,7 +261,7 @@ def nordland_codes(season: str, span: tuple[int, int] | None = None) -> np.ndarr
     return np.array(codes, bool)
 
 
-def bench_mcn_real(marks, window=30) -> dict:
+def bench_mcn_real(marks, window=30, threads=1) -> dict:
     """Frames/s and columns of the MCN learning on Nordland sLSBH codes
     (summer, winter, summer again), codes precomputed; see the module docstring."""
     root = data_root(required=False)
@@ -276,7 +278,7 @@ def bench_mcn_real(marks, window=30) -> dict:
     bounds = np.cumsum([0] + [c.shape[0] for _, c in laps])
     out = {"mcn_real_frames": n, "mcn_real_laps": "summer, winter, summer again",
            "mcn_real_code_bits_set": int(np.median(X.sum(1)))}
-    m = MinicolumnNetwork(X.shape[1])
+    m = MinicolumnNetwork(X.shape[1], threads=threads)
     rng = np.random.default_rng(0)
     times = np.zeros(n)
     created = np.zeros(n, np.int64)
@@ -288,6 +290,8 @@ def bench_mcn_real(marks, window=30) -> dict:
         if t + 1 in marks:
             out[f"mcn_real_fps_at_{t + 1}"] = 1.0 / float(np.median(times[max(1, t + 1 - window):t + 1]))
             out[f"mcn_real_columns_at_{t + 1}"] = int(m.n_cols)
+    if threads != 1:   # the same run on more threads: only its rates
+        return {k.replace("mcn_real_", f"mcn_real_{threads}threads_"): v for k, v in out.items() if "_fps_at_" in k}
     for k, (name, _) in enumerate(laps):
         a, b = min(bounds[k], n), min(bounds[k + 1], n)
         if b > a:
@@ -381,7 +385,13 @@ def run(quick: bool = False) -> dict:
     marks = [100, 700, 1000, 2000] if quick else [100, 700, 1000, 2000, 5000]
     out = bench_gcn(100 if quick else 300)
     out.update(bench_mcn(marks))
-    out.update(bench_mcn_real([1000, 2000] if quick else [1000, 2000, 3000, 4000, 5000]))
+    real_marks = [1000, 2000] if quick else [1000, 2000, 3000, 4000, 5000]
+    out.update(bench_mcn_real(real_marks))
+    # the `threads: 2` option of neocortex.minicolumns (prange over the column groups), same runs
+    if "mcn_real_skipped" not in out:
+        out.update(bench_mcn_real(real_marks, threads=2))
+    fps2 = _run_marks(MinicolumnNetwork(8192, threads=2), marks, 30)
+    out.update({f"mcn_2threads_fps_at_{k}": v for k, v in fps2.items()})
     return out
 
 
