@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import queue
 import threading
+import time
 
 import numpy as np
 
@@ -43,7 +44,16 @@ def open_loop_sources(net) -> list[str]:
 
 
 class Prefetcher:
-    """Runs the open-loop sources of ``net`` on a worker thread, one step ahead."""
+    """Runs the open-loop sources of ``net`` on a worker thread, one step ahead.
+
+    The sources run on the main thread for the first ``CALIBRATION`` steps, which
+    measures them; then the worker takes the *stage*: the first sources in
+    topological order, as many as balance the two threads (the stage's cost
+    against the rest of the sources plus the network). The other sources stay on
+    the main thread, at the start of each step, reading the stage's published
+    outputs like the rest of the network does."""
+
+    CALIBRATION = (2, 5)   # measure steps 2-4 (after the first steps' compilation)
 
     def __init__(self, net):
         self.net = net
@@ -54,38 +64,27 @@ class Prefetcher:
         outer = net.scheduler.outer
         self.tasks = [t for gen in outer.generations for t in gen
                       if isinstance(t, GroupTask) and t.group.name in chosen]
+        self.stage: list = []                  # run on the worker, one step ahead (after calibration)
+        self.on_main: list = list(self.tasks)  # run on the main thread at the start of the step
+        self.inflight: int | None = None       # the step the worker is computing
+        self.ahead = False                     # the sources are one step past the network
         if not self.tasks:
             return
         outer.generations = [g for g in ([t for t in gen if t not in self.tasks] for gen in outer.generations) if g]
         outer.parallel = [False] * len(outer.generations)
         if net.scheduler.threads > 1:
             net.scheduler._calibrated = False   # decide again without the sources
-        # published copies of every source output read outside the sources
-        self.published: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-
-        def publish_copy(array):
-            entry = self.published.get(id(array))
-            if entry is None:
-                entry = self.published[id(array)] = (array, array.copy())
-            return entry[1]
-
-        by_id = {id(a): (g.name, k) for g in net.groups.values() if g.name in chosen for k, a in g.out.items()}
-        for link in net.links:
-            if link.source.name in chosen and link.target.name not in chosen:
-                pub = publish_copy(link._src_array)
-                link._src_array = pub
-                if not link.delay:
-                    link.x = pub
-            if link.gate is not None and id(link.gate) in by_id:
-                link.gate = publish_copy(link.gate)
-        for block in net.scheduler.blocks:
-            if block.until is not None and id(block.until) in by_id:
-                block.until = publish_copy(block.until)
-        net.record_items = [(key, publish_copy(a) if id(a) in by_id else a, every)
+        self._outputs = {id(a): (g.name, k) for g in net.groups.values() if g.name in chosen
+                         for k, a in g.out.items()}
+        # published copies: (own array, copy, producing group); recorded source
+        # outputs get one now (the recorder keeps the arrays it is given)
+        self.published: dict[int, tuple[np.ndarray, np.ndarray, str]] = {}
+        net.record_items = [(key, self._copy_of(a) if id(a) in self._outputs else a, every)
                             for key, a, every in net.record_items]
-        self._names = {v: publish_copy(net.groups[v[0]].out[v[1]]) for v in by_id.values()}
-        self.inflight: int | None = None     # the step the worker is computing
-        self.ahead = False                   # the sources are one step past the network
+        self._src_s = [0.0] * len(self.tasks)   # calibration: time of each source
+        self._rest_s = 0.0                      # and of the main thread between two steps' sources
+        self._t_last: float | None = None
+        self._split_done = False
         self._jobs: queue.SimpleQueue = queue.SimpleQueue()
         self._done: queue.SimpleQueue = queue.SimpleQueue()
         self._thread = threading.Thread(target=self._work, name="neurosim-prefetch", daemon=True)
@@ -95,14 +94,49 @@ class Prefetcher:
     def active(self) -> bool:
         return bool(self.tasks)
 
+    def _copy_of(self, array) -> np.ndarray:
+        entry = self.published.get(id(array))
+        if entry is None:
+            entry = self.published[id(array)] = (array, array.copy(), self._outputs[id(array)][0])
+        return entry[1]
+
     def output(self, group: str, output: str) -> np.ndarray:
-        """The published value of a source output (the network's current step)."""
-        return self._names[(group, output)]
+        """A source output as of the network's current step."""
+        own = self.net.groups[group].out[output]
+        entry = self.published.get(id(own))
+        return own if entry is None else entry[1]
+
+    # ------------------------------------------------------------ calibration
+    def _split(self) -> None:
+        """Choose the stage from the measured costs, and point its readers
+        outside the stage at published copies."""
+        self._split_done = True
+        src, rest = self._src_s, self._rest_s
+        best, k_best = None, 0
+        for k in range(1, len(self.tasks) + 1):   # a prefix of a topological order: closed upstream
+            worst = max(sum(src[:k]), sum(src[k:]) + rest)
+            if best is None or worst < best:
+                best, k_best = worst, k
+        self.stage = self.tasks[:k_best]
+        self.on_main = self.tasks[k_best:]
+        staged = {t.group.name for t in self.stage}
+        net = self.net
+        for link in net.links:
+            if link.source.name in staged and link.target.name not in staged:
+                pub = self._copy_of(link._src_array)
+                link._src_array = pub
+                if not link.delay:
+                    link.x = pub
+            if link.gate is not None and self._outputs.get(id(link.gate), ("",))[0] in staged:
+                link.gate = self._copy_of(link.gate)
+        for block in net.scheduler.blocks:
+            if block.until is not None and self._outputs.get(id(block.until), ("",))[0] in staged:
+                block.until = self._copy_of(block.until)
 
     # ------------------------------------------------------------------ run
-    def _run(self, step: int) -> None:
+    def _run(self, tasks, step: int) -> None:
         check = self.net.check_finite
-        for task in self.tasks:
+        for task in tasks:
             task.run(step, step, check)
 
     def _work(self) -> None:
@@ -111,14 +145,27 @@ class Prefetcher:
             if step is None:
                 return
             try:
-                self._run(step)
+                self._run(self.stage, step)
                 self._done.put(None)
             except BaseException as e:  # raised on the main thread, at that step
                 self._done.put(e)
 
+    def _publish(self, groups: set[str]) -> None:
+        for own, pub, g in self.published.values():
+            if g in groups:
+                np.copyto(pub, own)
+
     def begin(self, step: int, ahead: bool) -> None:
-        """Make the sources' outputs of ``step`` visible to the network; with
-        ``ahead``, start computing ``step + 1`` on the worker."""
+        """Compute the sources of ``step`` (or collect them from the worker) and
+        publish them; with ``ahead``, start the stage of ``step + 1`` on the worker."""
+        lo, hi = self.CALIBRATION
+        t0 = time.perf_counter()
+        measuring = not self._split_done and lo <= step < hi
+        if not self._split_done:
+            if lo < step <= hi and self._t_last is not None:
+                self._rest_s += t0 - self._t_last     # the network since the last sources
+            if step >= hi:
+                self._split()
         if self.inflight is not None:
             if self.inflight != step:
                 raise RuntimeError(f"prefetch: step {self.inflight} in flight, step {step} asked")
@@ -126,13 +173,22 @@ class Prefetcher:
             err = self._done.get()
             if err is not None:
                 raise err
-        else:
-            self._run(step)
-        for own, pub in self.published.values():
-            np.copyto(pub, own)
-        if ahead:
+        elif self.stage:
+            self._run(self.stage, step)
+        staged = {t.group.name for t in self.stage}
+        self._publish(staged)
+        if ahead and self.stage:
             self.inflight = step + 1
             self._jobs.put(step + 1)
+        if measuring:
+            for i, task in enumerate(self.on_main):
+                t = time.perf_counter()
+                task.run(step, step, self.net.check_finite)
+                self._src_s[i] += time.perf_counter() - t
+        else:
+            self._run(self.on_main, step)
+        self._publish({t.group.name for t in self.on_main})
+        self._t_last = time.perf_counter()
 
     def settle(self) -> None:
         """Wait for a step in flight when the run ends before using it."""
@@ -144,15 +200,15 @@ class Prefetcher:
 
     def refresh(self) -> None:
         """After the sources' state was loaded: publish it again."""
-        for own, pub in self.published.values():
+        for own, pub, _g in self.published.values():
             np.copyto(pub, own)
         self.ahead = False
 
     def check_saveable(self) -> None:
         if self.ahead:
-            raise BuildError("the prefetched source groups (" + ", ".join(self.sources) + ") ran one step "
-                             "ahead when the run ended early, so this state is not consistent; run "
-                             "without --prefetch to save it")
+            raise BuildError("the prefetched source groups (" + ", ".join(t.group.name for t in self.stage) +
+                             ") ran one step ahead when the run ended early, so this state is not "
+                             "consistent; run without --prefetch to save it")
 
     def close(self) -> None:
         if self.tasks and self._thread.is_alive():

@@ -65,7 +65,7 @@ def run(spec: NetworkSpec, *, steps: int | None, seed: int = 0, out_dir: Path | 
         manifest = {
             "network": spec.name, "source": spec.source, "files": list(spec.files),
             "network_hash": spec.hash, "params": spec.params, "seed": seed, "threads": threads,
-            "prefetched": list(net.prefetcher.sources) if net.prefetcher is not None else [],
+            "prefetched": [t.group.name for t in net.prefetcher.stage] if net.prefetcher is not None else [],
             "start_step": start_step, "steps": done, "end_step": net.step_count,
             "stopped": ("error" if error else "signal" if net.stopped_by_signal else "completed"),
             "error": str(error) if error else None,

@@ -51,7 +51,8 @@ def test_prefetched_run_is_bit_identical(tmp_path):
     spec = load_spec(write(tmp_path, NET))
     ref = session.run(spec, steps=40, seed=3, out_dir=tmp_path / "ref", save_state=tmp_path / "s_ref")
     got = session.run(spec, steps=40, seed=3, out_dir=tmp_path / "pf", save_state=tmp_path / "s_pf", prefetch=True)
-    assert got.manifest["prefetched"] == ["src", "gate", "heavy"]
+    staged = got.manifest["prefetched"]   # the worker's stage: a prefix of the sources, by cost
+    assert staged and staged == ["src", "gate", "heavy"][:len(staged)]
     keys = sorted(ref.manifest["recordings"])
     assert len(keys) == 6
     assert _digests(tmp_path / "pf", keys) == _digests(tmp_path / "ref", keys)
@@ -69,6 +70,28 @@ def test_prefetched_run_is_bit_identical(tmp_path):
         assert np.array_equal(resumed.groups["trace"].out["out"], want)
 
 
+def test_split_balances_the_two_threads_and_stays_exact(tmp_path):
+    """The worker's stage is the prefix of the sources that balances the threads;
+    the sources left on the main thread read the stage's published outputs."""
+    with net_from(tmp_path, NET, seed=5, prefetch=True) as a, net_from(tmp_path, NET, seed=5) as b:
+        pf = a.prefetcher
+        pf._src_s, pf._rest_s = [3.0, 0.0, 3.0], 0.5      # src, gate, heavy; the rest of the network
+        pf._split()
+        assert [t.group.name for t in pf.stage] == ["src"]
+        assert [t.group.name for t in pf.on_main] == ["gate", "heavy"]
+        heavy_in = next(l for l in a.links if l.target.name == "heavy")
+        assert heavy_in.x is not a.groups["src"].out["out"]   # a published copy
+        a.run(30)
+        b.run(30)
+        for name in ("src", "heavy", "protos", "trace", "loop"):
+            assert np.array_equal(pf.output(name, "out"), b.groups[name].out["out"]), name
+    with net_from(tmp_path, NET, prefetch=True) as c:
+        pf = c.prefetcher
+        pf._src_s, pf._rest_s = [1.0, 0.0, 5.0], 6.0      # the network outweighs the sources: all staged
+        pf._split()
+        assert [t.group.name for t in pf.stage] == ["src", "gate", "heavy"] and pf.on_main == []
+
+
 def test_step_by_step_and_run_agree(tmp_path):
     with net_from(tmp_path, NET, seed=1, prefetch=True) as a, net_from(tmp_path, NET, seed=1) as b:
         for _ in range(7):
@@ -80,13 +103,14 @@ def test_step_by_step_and_run_agree(tmp_path):
 
 
 def test_stop_request_finishes_the_step_already_started(tmp_path):
-    def stop_at_5(net):
-        if net.step_count == 5:
+    def stop_at_8(net):
+        if net.step_count == 8:
             net.request_stop()
 
     with net_from(tmp_path, NET, seed=2, prefetch=True) as a, net_from(tmp_path, NET, seed=2) as b:
-        assert a.run(20, on_step=stop_at_5) == 6   # step 5 was already computing in the sources
-        b.run(6)
+        assert a.run(20, on_step=stop_at_8) == 9   # step 8 was already computing in the sources
+        assert a.prefetcher.stage                  # (the worker took over after calibration)
+        b.run(9)
         sa, _ = a.get_state()
         sb, _ = b.get_state()
         assert all(np.array_equal(sa[k], sb[k]) for k in sa)
@@ -109,10 +133,10 @@ def test_end_of_data_in_a_source(tmp_path):
 
 
 def test_error_after_a_prefetch_refuses_to_save(tmp_path):
-    spec_text = NET.replace("links:", "  bad:    {type: test.raises, params: {at: 4}}\nlinks:\n"
+    spec_text = NET.replace("links:", "  bad:    {type: test.raises, params: {at: 8}}\nlinks:\n"
                                       "  - {from: trace, to: bad}")
     with net_from(tmp_path, spec_text, prefetch=True) as net:
-        with pytest.raises(SimulationError, match="group 'bad'.*step 4"):
+        with pytest.raises(SimulationError, match="group 'bad'.*step 8"):
             net.run(10)
         with pytest.raises(BuildError, match="ran one step ahead"):
             checkpoint.save(net, tmp_path / "ck")
