@@ -15,7 +15,7 @@ the two does not show as a change of cost. Keys:
   run with ``prefetch`` (the robot, camera and image descriptors of step t+1 on a
   second thread while the rest computes step t; the same numbers);
   ``cxt_lp_serial_*`` the same without it;
-- ``cxt_lp_model_pano_per_s_start`` / ``_end``: the same windows without the
+- ``cxt_lp_serial_model_pano_per_s_start`` / ``_end``: the serial windows without the
   world render (the ``camera`` group's time subtracted — the model's own cost);
 - ``cxt_lp_ms_start_<group>`` / ``cxt_lp_ms_end_<group>``: per-group ms per panorama;
 - ``cxt_lp_landmarks_evaluated_per_pano_*``, ``cxt_lp_gists_evaluated_per_pano_*``:
@@ -93,7 +93,8 @@ def network_run(panoramas: int, period: int, network: str = "cxt_lp", prefix: st
         ms = w.ms()
         cam = ms.get("camera", 0.0)
         out[f"{prefix}_pano_per_s_{tag}"] = w.n / w.dt
-        out[f"{prefix}_model_pano_per_s_{tag}"] = w.n / max(w.dt - 1e-3 * cam * w.n, 1e-9)
+        if not prefetch:   # (with prefetch the camera runs on the other thread: nothing to subtract)
+            out[f"{prefix}_model_pano_per_s_{tag}"] = w.n / max(w.dt - 1e-3 * cam * w.n, 1e-9)
         out[f"{prefix}_landmarks_evaluated_per_pano_{tag}"] = w.ev_l / w.n
         out[f"{prefix}_gists_evaluated_per_pano_{tag}"] = w.ev_g / w.n
         out[f"{prefix}_places_evaluated_per_pano_{tag}"] = w.ev_p / w.n
@@ -101,12 +102,14 @@ def network_run(panoramas: int, period: int, network: str = "cxt_lp", prefix: st
             out[f"{prefix}_ms_{tag}_{k}"] = v
     g = late.groups
     out.update({f"{prefix}_end_over_start": out[f"{prefix}_pano_per_s_end"] / out[f"{prefix}_pano_per_s_start"],
-                f"{prefix}_model_end_over_start": (out[f"{prefix}_model_pano_per_s_end"]
-                                                   / out[f"{prefix}_model_pano_per_s_start"]),
+
                 f"{prefix}_panoramas": int(late.step_count), f"{prefix}_places_learned": int(g["places"].active),
                 f"{prefix}_places_learned_at_start": int(fresh.groups["places"].active),
                 f"{prefix}_landmarks_learned": int(g["landmarks"].active),
                 f"{prefix}_gists_learned": int(g["gist"].active) if "gist" in g else 0})
+    if not prefetch:
+        out[f"{prefix}_model_end_over_start"] = (out[f"{prefix}_model_pano_per_s_end"]
+                                                 / out[f"{prefix}_model_pano_per_s_start"])
     fresh.close()
     late.close()
     return out
