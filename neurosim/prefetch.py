@@ -1,7 +1,9 @@
 """Open-loop sources one step ahead: while the network computes step t, a worker
-thread computes step t+1 of the groups that depend on nothing else (a robot on a
+thread computes step t+1 of groups that depend on nothing else (a robot on a
 fixed trajectory and its camera, a dataset reader and its decoder, a learn
-signal), so that rendering or decoding overlaps the rest of the network.
+signal), so that rendering or decoding overlaps the rest of the network. Which
+of the sources the worker takes is measured over the first steps: the prefix
+(in topological order) that balances the two threads.
 
 The results are the same as without prefetching, bit for bit: the rest of the
 network reads *published copies* of those groups' outputs, refreshed at each
