@@ -55,7 +55,7 @@ class Prefetcher:
     the main thread, at the start of each step, reading the stage's published
     outputs like the rest of the network does."""
 
-    CALIBRATION = (2, 5)   # measure steps 2-4 (after the first steps' compilation)
+    CALIBRATION = (2, 5)   # measure the 3rd-5th steps run (after the first ones' compilation)
 
     def __init__(self, net):
         self.net = net
@@ -86,6 +86,7 @@ class Prefetcher:
         self._src_s = [0.0] * len(self.tasks)   # calibration: time of each source
         self._rest_s = 0.0                      # and of the main thread between two steps' sources
         self._t_last: float | None = None
+        self._calls = 0                         # steps begun (a resumed run counts from its start)
         self._split_done = False
         self._jobs: queue.SimpleQueue = queue.SimpleQueue()
         self._done: queue.SimpleQueue = queue.SimpleQueue()
@@ -162,11 +163,13 @@ class Prefetcher:
         publish them; with ``ahead``, start the stage of ``step + 1`` on the worker."""
         lo, hi = self.CALIBRATION
         t0 = time.perf_counter()
-        measuring = not self._split_done and lo <= step < hi
+        n = self._calls
+        self._calls += 1
+        measuring = not self._split_done and lo <= n < hi
         if not self._split_done:
-            if lo < step <= hi and self._t_last is not None:
+            if lo < n <= hi and self._t_last is not None:
                 self._rest_s += t0 - self._t_last     # the network since the last sources
-            if step >= hi:
+            if n >= hi:
                 self._split()
         if self.inflight is not None:
             if self.inflight != step:

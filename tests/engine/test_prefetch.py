@@ -68,6 +68,7 @@ def test_prefetched_run_is_bit_identical(tmp_path):
         checkpoint.load(resumed, tmp_path / "s_pf")
         resumed.run(15)
         assert np.array_equal(resumed.groups["trace"].out["out"], want)
+        assert resumed.prefetcher.stage   # calibrated on the resumed run's own first steps
 
 
 def test_split_balances_the_two_threads_and_stays_exact(tmp_path):
