@@ -24,6 +24,7 @@ import numpy as np
 
 from neurosim import BuildError, Group, Input, Param, Port, register_group
 
+from ..vision.focus import DogMaximaWork, gaussian_window
 from . import context_kernels as CK
 
 _DESCRIPTORS = ("none", "proflum", "profcol", "profgab", "allprof")
@@ -260,7 +261,6 @@ class ViewFocusPoints(Group):
     main_output = "points"
 
     def setup(self, inputs):
-        from groups.vision.focus import gaussian_window
         h, w = inputs["image"][0].shape
         p = self.p
         if 2 * p.border >= h:
@@ -286,16 +286,7 @@ class ViewFocusPoints(Group):
         r = self._g1.size // 2
         self._hw = (h, w)
         self._dog = np.zeros((h, w), np.float32)
-        self._t1 = np.zeros((2 * r + 1, w), np.float32)
-        self._t2 = np.zeros((2 * r + 1, w), np.float32)
-        self._prow = np.zeros(w + 2 * r, np.float32)
-        cap = (h + 1) * (w + 1) // 4 + 4
-        self._cy = np.zeros(cap, np.int64)
-        self._cx = np.zeros(cap, np.int64)
-        self._cv = np.zeros(cap, np.float32)
-        self._halo = np.zeros((3, w + 2), np.float32)
-        self._m3 = np.zeros((3, w), np.float32)
-        self._mask = np.zeros(8 * ((w + 7) // 8), np.uint8)
+        self._work = DogMaximaWork(h, w, r)
         self._v = v
         n = v * p.n_poi
         self.shape = (n,)
@@ -307,7 +298,6 @@ class ViewFocusPoints(Group):
                 "count": Port((1,), np.float32)}
 
     def step(self):
-        from groups.vision.focus import dog_kernel, local_maxima_kernel
         p = self.p
         img = self.x("image")
         if img.dtype != np.float32 or not img.flags.c_contiguous:
@@ -318,13 +308,13 @@ class ViewFocusPoints(Group):
             CK.dog_decimated_kernel(img, self._gs, self._gh, self._dog, self._half, self._half_v, self._lhalf,
                                     self._acc, self._row, self._pad, self._c0, self._c1, self._fx, i0, i1)
         else:
-            dog_kernel(img, self._g1, self._g2, True, self._dog, self._t1, self._t2, self._prow, i0, i1)
-        nc = local_maxima_kernel(self._dog, np.float32(0.0), p.border, True, self._halo, self._m3,
-                                 self._mask, self._cy, self._cx, self._cv)
-        order = np.argsort(-self._cv[:nc], kind="stable")
-        cy = self._cy[:nc][order].astype(np.float64)
-        cx = self._cx[:nc][order].astype(np.float64)
-        cv = self._cv[:nc][order]
+            self._work.dog(img, self._g1, self._g2, True, self._dog, i0, i1)
+        wk = self._work
+        nc = wk.maxima(self._dog, 0.0, p.border, True)
+        order = np.argsort(-wk.cv[:nc], kind="stable")
+        cy = wk.cy[:nc][order].astype(np.float64)
+        cx = wk.cx[:nc][order].astype(np.float64)
+        cv = wk.cv[:nc][order]
         centres = np.asarray(self.x("centres"), np.float64).ravel()
         valid = (np.asarray(self.x("valid"), np.float32).ravel() if self.has_input("valid") else self._ones)
         o = self.out

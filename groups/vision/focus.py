@@ -520,6 +520,32 @@ def focus_points_reference(dog: np.ndarray, threshold: float, border: int, wrap:
 # ----------------------------------------------------------------------------- group
 
 
+class DogMaximaWork:
+    """The work arrays of :func:`dog_kernel` and :func:`local_maxima_kernel` for
+    H×W images and windows of radius ``r`` (preallocated once per group)."""
+
+    def __init__(self, h: int, w: int, r: int):
+        self.t1 = np.zeros((2 * r + 1, w), np.float32)
+        self.t2 = np.zeros((2 * r + 1, w), np.float32)
+        self.prow = np.zeros(w + 2 * r, np.float32)
+        # no two maxima are 8-neighbours, so there are at most ⌈H/2⌉·⌈W/2⌉
+        cap = (h + 1) * (w + 1) // 4 + 4
+        self.cy = np.zeros(cap, np.int64)
+        self.cx = np.zeros(cap, np.int64)
+        self.cv = np.zeros(cap, np.float32)
+        self.halo = np.zeros((3, w + 2), np.float32)
+        self.m3 = np.zeros((3, w), np.float32)
+        self.mask = np.zeros(8 * ((w + 7) // 8), np.uint8)
+
+    def dog(self, img, g1, g2, wrap, out, i0, i1) -> None:
+        dog_kernel(img, g1, g2, wrap, out, self.t1, self.t2, self.prow, i0, i1)
+
+    def maxima(self, dog, threshold, border, wrap) -> int:
+        """Local maxima of ``dog`` into ``cy, cx, cv``; returns their count."""
+        return local_maxima_kernel(dog, np.float32(threshold), border, wrap, self.halo, self.m3, self.mask,
+                                   self.cy, self.cx, self.cv)
+
+
 @register_group("vision.dog_focus_points")
 class DogFocusPoints(Group):
     """Focus points: local maxima of the DoG of the gradient magnitude, the
@@ -603,18 +629,8 @@ class DogFocusPoints(Group):
         r = self._g1.size // 2
         n = p.n_points
         self.shape = (n,)
-        self._t1 = np.zeros((2 * r + 1, w), np.float32)
-        self._t2 = np.zeros((2 * r + 1, w), np.float32)
-        self._prow = np.zeros(w + 2 * r, np.float32)
-        # no two maxima are 8-neighbours, so there are at most ⌈H/2⌉·⌈W/2⌉
-        cap = (h + 1) * (w + 1) // 4 + 4
-        self._cy = np.zeros(cap, np.int64)
-        self._cx = np.zeros(cap, np.int64)
-        self._cv = np.zeros(cap, np.float32)
-        self._heap = np.zeros(cap, np.int64)
-        self._halo = np.zeros((3, w + 2), np.float32)
-        self._m3 = np.zeros((3, w), np.float32)
-        self._mask = np.zeros(8 * ((w + 7) // 8), np.uint8)
+        self._work = DogMaximaWork(h, w, r)
+        self._heap = np.zeros(self._work.cy.size, np.int64)
         self._sy = np.zeros(n, np.int64)
         self._sx = np.zeros(n, np.int64)
         self._sv = np.zeros(n, np.float32)
@@ -674,11 +690,10 @@ class DogFocusPoints(Group):
         o = self.out
         # only the rows the maxima look at (border − 1 … H − border) are filtered
         h = img.shape[0]
-        dog_kernel(img, self._g1, self._g2, p.wrap, o["dog"], self._t1, self._t2, self._prow,
-                   max(p.border - 1, 0), min(h - p.border + 1, h))
-        nc = local_maxima_kernel(o["dog"], np.float32(p.threshold), p.border, p.wrap,
-                                 self._halo, self._m3, self._mask, self._cy, self._cx, self._cv)
-        m = select_kernel(self._cy, self._cx, self._cv, nc, p.n_points, float(p.inhibition_radius),
+        wk = self._work
+        wk.dog(img, self._g1, self._g2, p.wrap, o["dog"], max(p.border - 1, 0), min(h - p.border + 1, h))
+        nc = wk.maxima(o["dog"], p.threshold, p.border, p.wrap)
+        m = select_kernel(wk.cy, wk.cx, wk.cv, nc, p.n_points, float(p.inhibition_radius),
                           p.wrap, img.shape[1], self._heap, self._sy, self._sx, self._sv)
         bearing = (np.asarray(self.x("azimuths"), np.float64).ravel() if self.has_input("azimuths")
                    else self._default_bearing)
