@@ -159,6 +159,19 @@ def min_count(count, theta):
     return c
 
 
+@njit(nogil=True, cache=True, inline="always")
+def _draw(pool, k, n_act, u_rk):
+    """Step k of the partial Fisher–Yates draw of the active bits in ``pool``
+    with the uniform ``u_rk``: swaps a random remaining bit into place k, returns it."""
+    s = k + int(u_rk * (n_act - k))
+    if s >= n_act:
+        s = n_act - 1
+    t = pool[k]
+    pool[k] = pool[s]
+    pool[s] = t
+    return pool[k]
+
+
 @njit(nogil=True, cache=True)
 def new_columns_grouped(g_bits, g_start, g_off, g_lines, n_groups, ff_rel, n_lines, ff_count, ff_thr, n_cols,
                         active_bits, n_conn, u, theta, rank):
@@ -175,13 +188,7 @@ def new_columns_grouped(g_bits, g_start, g_off, g_lines, n_groups, ff_rel, n_lin
         g_bits[g, w] = np.uint64(0)
     for r in range(n_new):
         for k in range(n_conn):
-            s = k + int(u[r, k] * (n_act - k))
-            if s >= n_act:
-                s = n_act - 1
-            t = pool[k]
-            pool[k] = pool[s]
-            pool[s] = t
-            b = pool[k]
+            b = _draw(pool, k, n_act, u[r, k])
             conn[r, k] = b
             g_bits[g, b >> 6] |= np.uint64(1) << np.uint64(b & 63)
         ff_count[n_cols + r] = n_conn
@@ -369,13 +376,7 @@ def new_columns(ff_bits, ff_count, n_cols, active_bits, n_conn, u):
         for w in range(ff_bits.shape[1]):
             ff_bits[j, w] = np.uint64(0)
         for k in range(n_conn):
-            s = k + int(u[r, k] * (n_act - k))
-            if s >= n_act:
-                s = n_act - 1
-            t = pool[k]
-            pool[k] = pool[s]
-            pool[s] = t
-            b = pool[k]
+            b = _draw(pool, k, n_act, u[r, k])
             ff_bits[j, b >> 6] |= np.uint64(1) << np.uint64(b & 63)
         ff_count[j] = n_conn
     return n_cols + u.shape[0]
