@@ -614,10 +614,7 @@ class BowLandmarks(SiftBagOfWords):
             o["y"][r] = np.where(keep, self._y, 0.0)
             o["snapshot"][r] = s
         o["n_keypoints"][0] = int(bounds[-1])
-        if p.histogram != "count":
-            h = o["histograms"]
-            den = h.sum(axis=1, keepdims=True) if p.histogram == "l1" else h.max(axis=1, keepdims=True)
-            np.divide(h, den, out=h, where=den > 0)
+        self._normalise_histograms()
 
     @classmethod
     def example_inputs(cls, params, rng):

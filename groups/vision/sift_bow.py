@@ -339,6 +339,10 @@ class SiftBagOfWords(Group):
         landmarks(xy, desc, self.vocabulary, self.p.n_landmarks, self.p.spatial_iterations, self.p.seed,
                   self.out["histograms"], self.out["x"], self.out["y"], self.out["count"],
                   self._vocab_sq)
+        self._normalise_histograms()
+
+    def _normalise_histograms(self) -> None:
+        """The ``histogram`` param: counts, or each landmark's histogram over its sum (l1) or max."""
         if self.p.histogram != "count":
             h = self.out["histograms"]
             den = h.sum(axis=1, keepdims=True) if self.p.histogram == "l1" else h.max(axis=1, keepdims=True)
