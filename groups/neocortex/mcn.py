@@ -32,7 +32,10 @@ linear in the columns and connections learned):
   column is dropped as soon as the bits of U_g ∩ I already read outside F_j
   exceed q − t_j. U_g ∩ I is compressed to U-relative coordinates line by line
   (software PEXT, a byte table) only as far as some column of the group still
-  needs; survivors are counted to the end. Random 25 %-dense columns are
+  needs (the table indices of four bytes are built at once in one word; the
+  PEXT instruction is microcoded on this Zen 1 CPU, 3× slower than the table);
+  line 0 is read for all the group's columns from their contiguous rows,
+  later lines for the survivors; survivors are counted to the end. Random 25 %-dense columns are
   dropped after 1–2 lines (~80 B read per column, ~30 ns per column on this
   box, compute-bound) instead of 128 words (1 KiB, ~90 ns, memory-bound):
   at 250,000 columns (5,000 random frames of tools/bench_mcn.py): 8.0 ms of CPU
@@ -52,7 +55,9 @@ linear in the columns and connections learned):
   ones (the group is read until its *last* column is ruled out, and 16 KiB
   per group instead of 12.8); converting U_g ∩ I by a gather from a byte
   vector of the input through a stored index list of U_g: 0.93× the software
-  PEXT; a pruning test every half line: 0.85×. No exact layout is
+  PEXT; a pruning test every half line: 0.85×; line 0 of every column in one
+  contiguous array with software prefetch of the survivors' next line: 1.06×
+  (not worth a new state format). No exact layout is
   flat in the column count on dense random codes: every column must be read
   far enough to rule it out, so the step stays linear in the columns;
 - PLCs: an edge pool ``plc_dst``/``plc_next`` chained from ``plc_head[cell]``
@@ -131,20 +136,46 @@ def _pext_table():
 PEXT_LUT = _pext_table()
 
 
+_M8 = np.uint64(0x00FF00FF00FF00FF)
+_M16 = np.uint64(0xFFFF)
+
+
 @njit(nogil=True, cache=True, inline="always")
 def _pext64(v, u, lut):
-    """The bits of v at the set positions of u, packed low (software PEXT by bytes)."""
+    """The bits of v at the set positions of u, packed low (software PEXT by
+    bytes: this CPU's PEXT instruction is microcoded, 3× slower). Byte i of u
+    and of v form the 16-bit index u_i·256 + v_i of the table; the indices of
+    the even and of the odd bytes are built four at a time in two words."""
     x = u - ((u >> np.uint64(1)) & _M1)
     x = (x & _M2) + ((x >> np.uint64(2)) & _M2)
     x = (x + (x >> np.uint64(4))) & _M4
     offs = (x * _H01) << np.uint64(8)          # byte i: set bits of u in bytes < i
+    ev = ((u & _M8) << np.uint64(8)) | (v & _M8)
+    od = (u & ~_M8) | ((v >> np.uint64(8)) & _M8)
     r = np.uint64(0)
-    for i in range(8):
-        sh = np.uint64(8 * i)
-        ui = (u >> sh) & np.uint64(255)
-        vi = (v >> sh) & np.uint64(255)
-        r |= np.uint64(lut[ui * np.uint64(256) + vi]) << ((offs >> sh) & np.uint64(255))
+    for k in range(4):
+        s = np.uint64(16 * k)
+        r |= np.uint64(lut[(ev >> s) & _M16]) << ((offs >> s) & np.uint64(255))
+        r |= np.uint64(lut[(od >> s) & _M16]) << ((offs >> (s + np.uint64(8))) & np.uint64(255))
     return r
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _compress_to(g_bits, g, words, lut, wc, pos, stop, qb):
+    """Append U_g ∩ I in U-relative bits (PEXT of words[wc…] by g_bits[g, wc…])
+    to the bit buffer qb from bit pos, until pos ≥ stop or the words end;
+    returns (wc, pos). qb must be zero beyond pos."""
+    nw = words.shape[0]
+    while pos < stop and wc < nw:
+        uw = g_bits[g, wc]
+        r = _pext64(words[wc], uw, lut)
+        sh = pos & 63
+        k = pos >> 6
+        qb[k] |= r << np.uint64(sh)
+        qb[k + 1] |= (r >> np.uint64(1)) >> np.uint64(63 - sh)    # the high part (r >> 64 is undefined)
+        pos += np.int64(_ctpop(uw))
+        wc += 1
+    return wc, pos
 
 
 @njit(nogil=True, cache=True)
@@ -216,15 +247,27 @@ def new_columns_grouped(g_bits, g_start, g_off, g_lines, n_groups, ff_rel, n_lin
     return n_lines + nl * n_new
 
 
+@njit(nogil=True, cache=True, inline="always")
+def _line_hits(ff, row, q0, q1, q2, q3, q4, q5, q6, q7):
+    """|mask row ∩ line|: the 8 words of one mask line against one line of the
+    compressed U ∩ I (in locals: loads from the buffer could alias the stores of
+    the column loop and would be repeated for every column)."""
+    return np.int64(_ctpop(ff[row, 0] & q0) + _ctpop(ff[row, 1] & q1) + _ctpop(ff[row, 2] & q2)
+                    + _ctpop(ff[row, 3] & q3) + _ctpop(ff[row, 4] & q4) + _ctpop(ff[row, 5] & q5)
+                    + _ctpop(ff[row, 6] & q6) + _ctpop(ff[row, 7] & q7))
+
+
 @njit(nogil=True, cache=True)
 def overlap_grouped(g_bits, g_start, g_off, g_lines, g0, g1, ff_rel, ff_count, ff_thr, words, theta, lut,
-                    q, surv, hits, lim, cand, score, n):
+                    qb, surv, hits, lim, cand, score, n):
     """Candidates o_j ≥ θ of the columns of groups g0 … g1−1, ascending, appended
     to cand/score from n; returns the new count. Exact, with pruning: F_j ⊆ U_g,
     so |F_j ∩ I| ≤ |U_g ∩ I| − (bits of U_g ∩ I seen so far outside F_j); the
     masks are read line by line (512 bits of U_g, in U-relative coordinates:
-    U_g ∩ I compressed by a software PEXT) and a column is dropped as soon as
-    that bound falls below its least count. Random columns are dropped after
+    U_g ∩ I compressed by a software PEXT into qb, ≥ 8·max lines + 2 words) and
+    a column is dropped as soon as that bound falls below its least count.
+    Line 0 is read for every column of the group straight from its contiguous
+    rows; later lines only for the survivors. Random columns are dropped after
     one or two lines."""
     nw = words.shape[0]
     for g in range(g0, g1):
@@ -232,74 +275,48 @@ def overlap_grouped(g_bits, g_start, g_off, g_lines, g0, g1, ff_rel, ff_count, f
         for w in range(nw):
             qn += np.int64(_ctpop(g_bits[g, w] & words[w]))
         j0 = g_start[g]
-        ns = 0
-        for j in range(j0, g_start[g + 1]):
-            t = ff_thr[j]
-            if t <= qn:
-                surv[ns] = j
-                hits[ns] = 0
-                lim[ns] = qn - t
-                ns += 1
-        if ns == 0:
+        j1 = g_start[g + 1]
+        t_min = qn + 1
+        for j in range(j0, j1):
+            t_min = min(t_min, ff_thr[j])
+        if t_min > qn:                         # no column of the group can reach θ
             continue
-        n_g = g_start[g + 1] - j0
-        off = g_off[g]
-        wc = 0                                 # stream of U ∩ I compressed to U-relative bits
-        acc = np.uint64(0)
-        nacc = 0
-        run = 0
-        for ln in range(g_lines[g]):
-            wl = 0
-            while wl < 8:
-                if wc < nw:
-                    uw = g_bits[g, wc]
-                    if uw == np.uint64(0):
-                        wc += 1
-                        continue
-                    c = np.int64(_ctpop(uw))
-                    r = _pext64(words[wc], uw, lut)
-                    wc += 1
-                    acc |= r << np.uint64(nacc)
-                    tot = nacc + c
-                    if tot >= 64:
-                        q[wl] = acc
-                        run += np.int64(_ctpop(acc))
-                        wl += 1
-                        nacc = tot - 64
-                        acc = (r >> np.uint64(c - nacc)) if nacc > 0 else np.uint64(0)
-                    else:
-                        nacc = tot
-                else:
-                    q[wl] = acc
-                    run += np.int64(_ctpop(acc))
-                    acc = np.uint64(0)
-                    nacc = 0
-                    wl += 1
-            q0 = q[0]
-            q1 = q[1]
-            q2 = q[2]
-            q3 = q[3]
-            q4 = q[4]
-            q5 = q[5]
-            q6 = q[6]
-            q7 = q[7]
-            row0 = off + ln * n_g - j0
+        n_g = j1 - j0
+        off = g_off[g] - j0
+        for i in range(8 * g_lines[g] + 2):   # the words this group can touch
+            qb[i] = np.uint64(0)
+        wc, pos = _compress_to(g_bits, g, words, lut, 0, 0, 512, qb)
+        q0, q1, q2, q3, q4, q5, q6, q7 = qb[0], qb[1], qb[2], qb[3], qb[4], qb[5], qb[6], qb[7]
+        run = np.int64(_ctpop(q0) + _ctpop(q1) + _ctpop(q2) + _ctpop(q3) + _ctpop(q4) + _ctpop(q5)
+                       + _ctpop(q6) + _ctpop(q7))
+        ns = 0
+        for j in range(j0, j1):                # line 0, every column (its rows are contiguous)
+            lk = qn - ff_thr[j]
+            h = _line_hits(ff_rel, off + j, q0, q1, q2, q3, q4, q5, q6, q7)
+            surv[ns] = j
+            hits[ns] = h
+            lim[ns] = lk
+            ns += 1 if (lk >= 0 and run - h <= lk) else 0
+        for ln in range(1, g_lines[g]):
+            if ns == 0:
+                break
+            wc, pos = _compress_to(g_bits, g, words, lut, wc, pos, 512 * (ln + 1), qb)
+            b = 8 * ln
+            q0, q1, q2, q3 = qb[b], qb[b + 1], qb[b + 2], qb[b + 3]
+            q4, q5, q6, q7 = qb[b + 4], qb[b + 5], qb[b + 6], qb[b + 7]
+            run += np.int64(_ctpop(q0) + _ctpop(q1) + _ctpop(q2) + _ctpop(q3) + _ctpop(q4) + _ctpop(q5)
+                            + _ctpop(q6) + _ctpop(q7))
+            row0 = off + ln * n_g
             k2 = 0
             for k in range(ns):
                 j = surv[k]
                 lk = lim[k]
-                row = row0 + j
-                h = hits[k] + np.int64(_ctpop(ff_rel[row, 0] & q0) + _ctpop(ff_rel[row, 1] & q1)
-                                       + _ctpop(ff_rel[row, 2] & q2) + _ctpop(ff_rel[row, 3] & q3)
-                                       + _ctpop(ff_rel[row, 4] & q4) + _ctpop(ff_rel[row, 5] & q5)
-                                       + _ctpop(ff_rel[row, 6] & q6) + _ctpop(ff_rel[row, 7] & q7))
+                h = hits[k] + _line_hits(ff_rel, row0 + j, q0, q1, q2, q3, q4, q5, q6, q7)
                 surv[k2] = j
                 hits[k2] = h
                 lim[k2] = lk
                 k2 += 1 if run - h <= lk else 0
             ns = k2
-            if ns == 0:
-                break
         for k in range(ns):
             j = surv[k]
             o = np.float64(hits[k]) / ff_count[j]
@@ -685,7 +702,7 @@ class MinicolumnNetwork:
             return 0
         chunks = min(self.threads, self.n_groups)
         if self._scratch is None or self._scratch[0].shape[0] < chunks or self._scratch[1].shape[1] < self._gmax:
-            self._scratch = (np.zeros((chunks, 8), np.uint64), np.zeros((chunks, self._gmax), np.int64),
+            self._scratch = (np.zeros((chunks, 8 * ((self.n_input + 511) // 512) + 2), np.uint64), np.zeros((chunks, self._gmax), np.int64),
                              np.zeros((chunks, self._gmax), np.int64), np.zeros((chunks, self._gmax), np.int64))
         q, surv, hits, lim = self._scratch
         if chunks == 1:

@@ -4,8 +4,10 @@ grouped layout (pruned overlap) against the bitset layout on seeded sequences.""
 import numpy as np
 import pytest
 
-from groups.neocortex.mcn import (MinicolumnNetwork, descriptors_to_csr, min_count, overlap_kernel,
-                                  overlap_reference, overlap_score, pack_bits)
+from numba import njit
+
+from groups.neocortex.mcn import (PEXT_LUT, MinicolumnNetwork, _pext64, descriptors_to_csr, min_count,
+                                  overlap_kernel, overlap_reference, overlap_score, pack_bits)
 from groups.neocortex.minicolumns import Minicolumns
 from neurosim.testing import drive
 
@@ -46,6 +48,32 @@ def test_overlap_kernel_matches_numpy_reference():
     np.testing.assert_allclose(score[:n], o[cand[:n]])
     n2 = m._overlap(words)                      # the grouped (pruned) kernel the network uses
     assert np.array_equal(m._cand[:n2], cand[:n]) and np.array_equal(m._score[:n2], score[:n])
+
+
+@njit
+def _pext_all(v, u, lut, out):
+    for i in range(v.shape[0]):
+        out[i] = _pext64(v[i], u[i], lut)
+
+
+def test_software_pext_matches_the_bit_by_bit_definition():
+    """The bits of v at the set positions of u, packed low, on masks from empty
+    to full (every byte pattern of u and v occurs) against a bit loop."""
+    rng = np.random.default_rng(5)
+    n = 400
+    dens = np.linspace(0.0, 1.0, n)[:, None]
+    u = np.packbits(rng.random((n, 64)) < dens, axis=1, bitorder="little").view(np.uint64).ravel()
+    v = rng.integers(0, 2 ** 63, n, dtype=np.int64).view(np.uint64) ^ np.uint64(1 << 63)
+    out = np.zeros(n, np.uint64)
+    _pext_all(v, u, PEXT_LUT, out)
+    for a, b, r in zip(v.tolist(), u.tolist(), out.tolist()):
+        want, k = 0, 0
+        for i in range(64):
+            if b >> i & 1:
+                want |= (a >> i & 1) << k
+                k += 1
+        assert r == want, (hex(a), hex(b))
+    assert u[0] == 0 and out[0] == 0 and u[-1] == np.uint64(2 ** 64 - 1) and out[-1] == v[-1]
 
 
 def test_min_count_is_the_exact_integer_threshold():
