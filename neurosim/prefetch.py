@@ -2,8 +2,8 @@
 thread computes step t+1 of groups that depend on nothing else (a robot on a
 fixed trajectory and its camera, a dataset reader and its decoder, a learn
 signal), so that rendering or decoding overlaps the rest of the network. Which
-of the sources the worker takes is measured over the first steps: the prefix
-(in topological order) that balances the two threads.
+of the sources the worker takes is measured over the first steps: the set of
+them, closed upstream, that balances the two threads.
 
 The results are the same as without prefetching, bit for bit: the rest of the
 network reads *published copies* of those groups' outputs, refreshed at each
@@ -49,9 +49,9 @@ class Prefetcher:
     """Runs the open-loop sources of ``net`` on a worker thread, one step ahead.
 
     The sources run on the main thread for the first ``CALIBRATION`` steps, which
-    measures them; then the worker takes the *stage*: the first sources in
-    topological order, as many as balance the two threads (the stage's cost
-    against the rest of the sources plus the network). The other sources stay on
+    measures them; then the worker takes the *stage*: the sources, closed
+    upstream, that balance the two threads (the stage's cost against the rest of
+    the sources plus the network; :meth:`_balanced_stage`). The other sources stay on
     the main thread, at the start of each step, reading the stage's published
     outputs like the rest of the network does."""
 
@@ -114,14 +114,9 @@ class Prefetcher:
         """Choose the stage from the measured costs, and point its readers
         outside the stage at published copies."""
         self._split_done = True
-        src, rest = self._src_s, self._rest_s
-        best, k_best = None, 0
-        for k in range(1, len(self.tasks) + 1):   # a prefix of a topological order: closed upstream
-            worst = max(sum(src[:k]), sum(src[k:]) + rest)
-            if best is None or worst < best:
-                best, k_best = worst, k
-        self.stage = self.tasks[:k_best]
-        self.on_main = self.tasks[k_best:]
+        chosen = self._balanced_stage(self._src_s, self._rest_s)
+        self.stage = [t for i, t in enumerate(self.tasks) if i in chosen]
+        self.on_main = [t for i, t in enumerate(self.tasks) if i not in chosen]
         staged = {t.group.name for t in self.stage}
         net = self.net
         for link in net.links:
@@ -135,6 +130,38 @@ class Prefetcher:
         for block in net.scheduler.blocks:
             if block.until is not None and self._outputs.get(id(block.until), ("",))[0] in staged:
                 block.until = self._copy_of(block.until)
+
+    MAX_SUBSETS = 12   # sources up to which every upstream-closed subset is tried (else prefixes)
+
+    def _balanced_stage(self, src: list[float], rest: float) -> set[int]:
+        """Indices (into ``self.tasks``) of the stage: the non-empty set of sources,
+        closed upstream (a staged source's source inputs are staged too), whose
+        slower thread — the stage against the other sources plus the network — is
+        fastest; ties go to the smaller stage, then the earlier sources. A DAG of
+        sources (e.g. a camera feeding two descriptor chains) can balance better
+        than any prefix of one topological order."""
+        n = len(self.tasks)
+        index = {t.group.name: i for i, t in enumerate(self.tasks)}
+        upstream = [0] * n
+        for link in self.net.links:
+            i, j = index.get(link.source.name), index.get(link.target.name)
+            if i is not None and j is not None:
+                upstream[j] |= 1 << i
+        total = sum(src)
+        if n <= self.MAX_SUBSETS:
+            candidates = range(1, 1 << n)
+        else:   # a prefix of the topological order is always closed upstream
+            candidates = [(1 << k) - 1 for k in range(1, n + 1)]
+        best = None
+        for mask in candidates:
+            if any(mask >> j & 1 and upstream[j] & ~mask for j in range(n)):
+                continue
+            staged = sum(src[j] for j in range(n) if mask >> j & 1)
+            key = (max(staged, total - staged + rest), bin(mask).count("1"),
+                   [j for j in range(n) if mask >> j & 1])
+            if best is None or key < best:
+                best = key
+        return set(best[2])
 
     # ------------------------------------------------------------------ run
     def _run(self, tasks, step: int) -> None:

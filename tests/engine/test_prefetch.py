@@ -51,8 +51,8 @@ def test_prefetched_run_is_bit_identical(tmp_path):
     spec = load_spec(write(tmp_path, NET))
     ref = session.run(spec, steps=40, seed=3, out_dir=tmp_path / "ref", save_state=tmp_path / "s_ref")
     got = session.run(spec, steps=40, seed=3, out_dir=tmp_path / "pf", save_state=tmp_path / "s_pf", prefetch=True)
-    staged = got.manifest["prefetched"]   # the worker's stage: a prefix of the sources, by cost
-    assert staged and staged == ["src", "gate", "heavy"][:len(staged)]
+    staged = got.manifest["prefetched"]   # the worker's stage, by cost, in topological order
+    assert staged and set(staged) <= {"src", "gate", "heavy"} and ("heavy" not in staged or "src" in staged)
     keys = sorted(ref.manifest["recordings"])
     assert len(keys) == 6
     assert _digests(tmp_path / "pf", keys) == _digests(tmp_path / "ref", keys)
@@ -72,7 +72,7 @@ def test_prefetched_run_is_bit_identical(tmp_path):
 
 
 def test_split_balances_the_two_threads_and_stays_exact(tmp_path):
-    """The worker's stage is the prefix of the sources that balances the threads;
+    """The worker's stage is the set of sources that balances the threads;
     the sources left on the main thread read the stage's published outputs."""
     with net_from(tmp_path, NET, seed=5, prefetch=True) as a, net_from(tmp_path, NET, seed=5) as b:
         pf = a.prefetcher
@@ -88,9 +88,28 @@ def test_split_balances_the_two_threads_and_stays_exact(tmp_path):
             assert np.array_equal(pf.output(name, "out"), b.groups[name].out["out"]), name
     with net_from(tmp_path, NET, prefetch=True) as c:
         pf = c.prefetcher
-        pf._src_s, pf._rest_s = [1.0, 0.0, 5.0], 6.0      # the network outweighs the sources: all staged
+        pf._src_s, pf._rest_s = [1.0, 0.0, 5.0], 6.0      # the network outweighs the sources: all that
+        pf._split()                                        # costs anything is staged (a tie: the smaller stage)
+        assert [t.group.name for t in pf.stage] == ["src", "heavy"] and [t.group.name for t in pf.on_main] == ["gate"]
+
+
+def test_stage_may_be_any_upstream_closed_set_of_sources(tmp_path):
+    """With src (1), gate (4), heavy (1, reads src) and 2 for the network, the
+    best prefix of the order src, gate, heavy is {src, gate} (5 against 3); the
+    stage {gate} balances better (4 against 4), and {heavy} alone is never
+    staged without its source src."""
+    with net_from(tmp_path, NET, seed=5, prefetch=True) as a, net_from(tmp_path, NET, seed=5) as b:
+        pf = a.prefetcher
+        # {heavy} alone would tie with {src, heavy} (slower thread 10 both) and win as the smaller stage
+        assert pf._balanced_stage([1.0, 0.0, 9.0], 9.0) == {0, 2}     # but heavy needs src on the worker
+        pf._src_s, pf._rest_s = [1.0, 4.0, 1.0], 2.0
         pf._split()
-        assert [t.group.name for t in pf.stage] == ["src", "gate", "heavy"] and pf.on_main == []
+        assert [t.group.name for t in pf.stage] == ["gate"]
+        assert [t.group.name for t in pf.on_main] == ["src", "heavy"]
+        a.run(30)
+        b.run(30)
+        for name in ("src", "gate", "heavy", "protos", "trace", "loop"):
+            assert np.array_equal(pf.output(name, "out"), b.groups[name].out["out"]), name
 
 
 def test_step_by_step_and_run_agree(tmp_path):
