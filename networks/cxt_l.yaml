@@ -7,13 +7,23 @@ doc: Context-based place cells, contexts at the landmarks only (Cxt_L)
 params:
   gist: allprof
 groups:
+  # the descriptors in a group of their own (the same numbers as views computing them),
+  # so that prefetch's worker can take the camera, the cut and the gradient, and the main
+  # thread the descriptors (see place.cxt_gist_views)
+  views: {params: {descriptor: none, blocks: true}}
+  gist_views:
+    type: place.cxt_gist_views
+    params: {view_width: "${view_width}", descriptor: "${gist}", kappa: "${kappa}"}
   gist:
     type: place.cxt_gist
     size: "${gists}"
     params: {n_a: "${n_a}", sigma_azim: "${sigma_azim}", n_cxt: "${n_cxt}", reuse: "${gist_reuse}",
              threshold: "${gist_rt}"}
 links:
-  - {from: views.gist, to: gist, role: descriptors}
+  - {from: views.blocks, to: gist_views, role: blocks}
+  - {from: views.centre, to: gist_views, role: centres}
+  - {from: views.valid, to: gist_views, role: valid}
+  - {from: gist_views, to: gist, role: descriptors}
   - {from: views.valid, to: gist, role: mask}
   - {from: views.azimuth, to: gist, role: azimuth}
   - {from: learn, to: gist, role: learn, type: modulation}

@@ -9,6 +9,13 @@ doc: Context-based place cells (Cxt_LP), contexts at the landmarks and at the pl
 params:
   gist: allprof
 groups:
+  # the descriptors in a group of their own (the same numbers as views computing them),
+  # so that prefetch's worker can take the camera, the cut and the gradient, and the main
+  # thread the descriptors (see place.cxt_gist_views)
+  views: {params: {descriptor: none, blocks: true}}
+  gist_views:
+    type: place.cxt_gist_views
+    params: {view_width: "${view_width}", descriptor: "${gist}", kappa: "${kappa}"}
   gist:
     type: place.cxt_gist
     size: "${gists}"
@@ -20,7 +27,10 @@ groups:
     params: {rho_m: "${rho_m}", n_cxt: "${n_cxt}", vigilance: "${vigilance}", prune: "${prune}",
              context_capacity: "${contexts}"}
 links:
-  - {from: views.gist, to: gist, role: descriptors}
+  - {from: views.blocks, to: gist_views, role: blocks}
+  - {from: views.centre, to: gist_views, role: centres}
+  - {from: views.valid, to: gist_views, role: valid}
+  - {from: gist_views, to: gist, role: descriptors}
   - {from: views.valid, to: gist, role: mask}
   - {from: views.azimuth, to: gist, role: azimuth}
   - {from: gist.ww, to: contexts, role: in}

@@ -175,7 +175,9 @@ def nordland_network(name: str, folder: Path) -> Path:
     del g["robot"], g["camera"]
     g["frames"] = {"type": "io.nordland", "params": {"season": "${season}", "range": "${range}", "gps": False}}
     g["focus"]["params"].update({"size": 9, "border": 3, "inhibition_radius": 6.0})
-    g["views"]["params"].update({"sigma": 2.0, "wavelength": 4.0})
+    for k in ("views", "gist_views"):          # the Gabor of profgab, wherever the descriptors are computed
+        if k in g:
+            g[k]["params"].update({"sigma": 2.0, "wavelength": 4.0})
     doc["links"] = ([{"from": "frames.image", "to": "views", "role": "image"}]
                     + [l for l in doc["links"] if l["from"] not in ("robot.pose", "robot.time", "camera.image",
                                                                    "camera.azimuth")])

@@ -12,8 +12,10 @@ windows of ``chunk`` panoramas, so that a change of the machine's load between
 the two does not show as a change of cost. Keys:
 
 - ``cxt_lp_pano_per_s_start`` / ``_end``: whole network, live rendering included,
-  run with ``prefetch`` (the robot, camera and image descriptors of step t+1 on a
-  second thread while the rest computes step t; the same numbers);
+  run with ``prefetch`` (the robot, the camera, the cut into images and the
+  Deriche gradient of step t+1 on a second thread while the main thread computes
+  the gist descriptors, ``place.cxt_gist_views``, and the rest of step t; the same
+  numbers);
   ``cxt_lp_serial_*`` the same without it;
 - ``cxt_lp_serial_model_pano_per_s_start`` / ``_end``: the serial windows without the
   world render (the ``camera`` group's time subtracted — the model's own cost);

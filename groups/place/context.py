@@ -3,11 +3,13 @@ maps MG / ML, contexts and contextualised places, with one-shot recruitment unde
 a shared vigilance (``../shared/papers/002_6d8cf0c345f63bc2.txt``, sect. IV,
 eqs. (1)–(7), Tab. II).
 
-The five groups, in the order a panorama flows through them:
+The groups, in the order a panorama flows through them:
 
 - ``place.cxt_views``   — the panorama cut into the camera's N images (15 while
   stopped to learn, 7 while moving), and each image's global descriptor
-  (proflum / profcol / profgab / allprof, sect. V-B.2, eq. 9);
+  (proflum / profcol / profgab / allprof, sect. V-B.2, eq. 9), or only the cut
+  and the κ-block means for
+- ``place.cxt_gist_views`` — the same descriptors in a group of their own;
 - ``place.cxt_focus``   — the N_PoI points of interest of each image (DoG of the
   Deriche gradient, sect. V-B.1), for ``vision.rhotheta``;
 - ``place.cxt_gist``    — gist signatures g (eqs. 1–2) and the map MG (eq. 5);
@@ -42,6 +44,79 @@ def _wrap_angle(d):
 
 
 # ============================================================================ front end
+_GABOR_PARAMS = {
+    "sigma": Param(16.0, float, low=0, open_low=True, unit="px", doc="σ_g of the Gabor (Tab. II)"),
+    "gamma": Param(0.7, float, low=0, open_low=True, doc="γ of the Gabor (Tab. II)"),
+    "wavelength": Param(32.0, float, low=0, open_low=True, unit="px", doc="λ of the Gabor (Tab. II)"),
+    "psi": Param(0.0, float, unit="rad", doc="ψ of the Gabor (Tab. II)"),
+    "n_orientations": Param(4, int, low=1, doc="Gabor orientations kπ/n (the paper: 4)"),
+}
+
+
+class _ViewDescriptors:
+    """d^g of the images from the κ-block means of the panorama: the column
+    profiles of each channel (grey mean; Lab a, b means; Gabor response means),
+    then each image's window of them, min-max normalised. One implementation for
+    ``place.cxt_views`` (which can compute them itself) and
+    ``place.cxt_gist_views`` (which computes them in a group of their own)."""
+
+    def __init__(self, p, hk, wk, colour):
+        self.p = p
+        self.colour = colour
+        self.wk = wk
+        self.nw = max(1, p.view_width // p.kappa)
+        self.nch = _CHANNELS[p.descriptor]
+        if p.descriptor == "profgab":
+            self.nch = p.n_orientations
+        elif p.descriptor == "allprof":
+            self.nch = 3 + p.n_orientations
+        self.prof = np.zeros((max(self.nch, 1), wk), np.float32)
+        self.starts = np.zeros(0, np.int64)
+        self.bank = None
+        if p.descriptor in ("profgab", "allprof"):
+            from groups.vision.gist import GaborBank
+            k = p.kappa
+            thetas = [i * math.pi / p.n_orientations for i in range(p.n_orientations)]
+            self.bank = GaborBank(hk, wk, thetas, p.sigma / k, p.gamma, p.wavelength / k, p.psi, "real", True)
+            self.resp = np.zeros((p.n_orientations, hk, wk), np.float32)
+        self.a = np.zeros((hk, wk), np.float32)
+        self.b = np.zeros((hk, wk), np.float32)
+
+    @property
+    def size(self) -> int:
+        return max(self.nch * self.nw, 1)
+
+    def channels(self, blk):
+        """Column profiles of the κ-subsampled panorama ``blk`` (H/κ, W/κ, 3 or 1),
+        one row per channel."""
+        from groups.vision.gist import _CBRT_LUT, _SRGB_LUT, lab_ab_kernel
+        grey = (blk[..., 0] * np.float32(0.299) + blk[..., 1] * np.float32(0.587)
+                + blk[..., 2] * np.float32(0.114)) if self.colour else blk[..., 0]
+        rows = []
+        d = self.p.descriptor
+        if d in ("proflum", "allprof"):
+            rows.append(grey.mean(axis=0))
+        if d in ("profcol", "allprof"):
+            lab_ab_kernel(np.ascontiguousarray(blk), _SRGB_LUT, _CBRT_LUT, self.a, self.b)
+            rows.append(self.a.mean(axis=0))
+            rows.append(self.b.mean(axis=0))
+        if d in ("profgab", "allprof"):
+            self.bank.responses(np.ascontiguousarray(grey, np.float32), self.resp)
+            rows.extend(self.resp.mean(axis=1))
+        for i, r in enumerate(rows):
+            self.prof[i] = r
+
+    def windows(self, cols, valid, out):
+        """``out`` (V, N_GD): the window of the profiles centred on column
+        ``cols[v]`` of each valid image (zeros for the others)."""
+        if self.starts.shape[0] != out.shape[0]:
+            self.starts = np.zeros(out.shape[0], np.int64)
+        self.starts[:] = 0
+        n = len(cols)
+        self.starts[:n] = np.mod(np.round(cols / self.p.kappa).astype(np.int64) - self.nw // 2, self.wk)
+        CK.view_windows_kernel(self.prof[:self.nch], self.starts, self.nw, valid, True, out)
+
+
 @register_group("place.cxt_views")
 class CameraViews(Group):
     """The N images of a panorama and their global descriptors d^g.
@@ -62,14 +137,18 @@ class CameraViews(Group):
     means of RGB (not the block mean of Lab), and the Gabor bank (eq. 9) filters
     the subsampled grey image with σ_g/κ and λ/κ (the same filter in pixels of the
     full image, up to the anti-aliasing of the block mean). ``descriptor: none``
-    only cuts the images (the local pathway needs their centres).
+    only cuts the images (the local pathway needs their centres); with ``blocks``
+    the κ-block means are an output, for ``place.cxt_gist_views`` to compute the
+    descriptors in a group of their own (the same numbers; the local pathway's
+    gradient need not wait for them, e.g. on the other thread of ``prefetch``).
 
     Outputs: ``gist`` (max_views, N_GD); ``azimuth`` (max_views,) θ_v [rad];
     ``centre`` (max_views,) centre column [px]; ``valid`` (max_views,); ``grey``
-    the panorama's luminance (H, W) for the local pathway (Deriche gradient).
+    the panorama's luminance (H, W) for the local pathway (Deriche gradient);
+    ``blocks`` (H/κ, W/κ, 3 or 1) with ``blocks: true``.
 
     Params: ``n_views`` (runtime); ``max_views``; ``view_width`` [px]; ``heading``
-    θ_0 [deg]; ``descriptor``; ``kappa`` κ; Gabor ``sigma``, ``gamma``,
+    θ_0 [deg]; ``descriptor``; ``kappa`` κ; ``blocks``; Gabor ``sigma``, ``gamma``,
     ``wavelength``, ``psi``, ``n_orientations``.
     """
 
@@ -81,11 +160,8 @@ class CameraViews(Group):
         "heading": Param(0.0, float, unit="deg", runtime=True, doc="θ_0, azimuth of image 0"),
         "descriptor": Param("allprof", str, choices=_DESCRIPTORS, doc="global descriptor d^g"),
         "kappa": Param(4, int, low=1, doc="subsampling factor κ (Tab. II)"),
-        "sigma": Param(16.0, float, low=0, open_low=True, unit="px", doc="σ_g of the Gabor (Tab. II)"),
-        "gamma": Param(0.7, float, low=0, open_low=True, doc="γ of the Gabor (Tab. II)"),
-        "wavelength": Param(32.0, float, low=0, open_low=True, unit="px", doc="λ of the Gabor (Tab. II)"),
-        "psi": Param(0.0, float, unit="rad", doc="ψ of the Gabor (Tab. II)"),
-        "n_orientations": Param(4, int, low=1, doc="Gabor orientations kπ/n (the paper: 4)"),
+        "blocks": Param(False, bool, doc="also output the κ-block means (for place.cxt_gist_views)"),
+        **_GABOR_PARAMS,
     }
     roles = {
         "image": Input(required=True, ndim=(2, 3), dtype="float",
@@ -114,61 +190,25 @@ class CameraViews(Group):
             raise BuildError(f"group '{self.name}': n_views={p.n_views} exceeds max_views={p.max_views}")
         k = p.kappa
         self._hw = (h, w)
-        self._hk, self._wk = h // k, w // k
-        self._nw = max(1, p.view_width // k)
-        self._nch = _CHANNELS[p.descriptor]
-        if p.descriptor == "profgab":
-            self._nch = p.n_orientations
-        elif p.descriptor == "allprof":
-            self._nch = 3 + p.n_orientations
-        self._block = np.zeros((self._hk, self._wk, 3 if self._colour else 1), np.float32)
-        self._prof = np.zeros((max(self._nch, 1), self._wk), np.float32)
-        self._starts = np.zeros(p.max_views, np.int64)
-        self._bank = None
-        if p.descriptor in ("profgab", "allprof"):
-            from groups.vision.gist import GaborBank
-            thetas = [i * math.pi / p.n_orientations for i in range(p.n_orientations)]
-            self._bank = GaborBank(self._hk, self._wk, thetas, p.sigma / k, p.gamma, p.wavelength / k,
-                                   p.psi, "real", True)
-            self._resp = np.zeros((p.n_orientations, self._hk, self._wk), np.float32)
-        self._a = np.zeros((self._hk, self._wk), np.float32)
-        self._b = np.zeros((self._hk, self._wk), np.float32)
+        hk, wk = h // k, w // k
+        self._desc = _ViewDescriptors(p, hk, wk, self._colour)
+        self._nch = self._desc.nch
+        self._block = np.zeros((hk, wk, 3 if self._colour else 1), np.float32)
         self._default_az = np.mod(-np.arange(w) * 2.0 * np.pi / w, 2.0 * np.pi)
-        n_gd = max(self._nch * self._nw, 1)
+        n_gd = self._desc.size
         mv = p.max_views
         self.shape = (mv, n_gd)
-        return {"gist": Port((mv, n_gd), np.float32, "global descriptor of each image"),
-                "azimuth": Port((mv,), np.float32), "centre": Port((mv,), np.float32),
-                "valid": Port((mv,), np.float32), "count": Port((1,), np.float32),
-                "grey": Port((h, w), np.float32, "the panorama's luminance (BT.601), for the local pathway")}
-
-    def _channels(self, img):
-        """Column profiles of the κ-subsampled panorama, one row per channel."""
-        from groups.vision.gist import _CBRT_LUT, _SRGB_LUT, lab_ab_kernel
-        p = self.p
-        if not self._colour:
-            CK.block_mean_kernel(img[:, :, None], p.kappa, self._block)
-        blk = self._block                                 # (RGB: filled with the grey image by step)
-        grey = (blk[..., 0] * np.float32(0.299) + blk[..., 1] * np.float32(0.587)
-                + blk[..., 2] * np.float32(0.114)) if self._colour else blk[..., 0]
-        rows = []
-        d = p.descriptor
-        if d in ("proflum", "allprof"):
-            rows.append(grey.mean(axis=0))
-        if d in ("profcol", "allprof"):
-            lab_ab_kernel(np.ascontiguousarray(blk), _SRGB_LUT, _CBRT_LUT, self._a, self._b)
-            rows.append(self._a.mean(axis=0))
-            rows.append(self._b.mean(axis=0))
-        if d in ("profgab", "allprof"):
-            self._bank.responses(np.ascontiguousarray(grey, np.float32), self._resp)
-            rows.extend(self._resp.mean(axis=1))
-        for i, r in enumerate(rows):
-            self._prof[i] = r
+        ports = {"gist": Port((mv, n_gd), np.float32, "global descriptor of each image"),
+                 "azimuth": Port((mv,), np.float32), "centre": Port((mv,), np.float32),
+                 "valid": Port((mv,), np.float32), "count": Port((1,), np.float32),
+                 "grey": Port((h, w), np.float32, "the panorama's luminance (BT.601), for the local pathway")}
+        if p.blocks:
+            ports["blocks"] = Port(self._block.shape, np.float32, "κ-block means of the panorama (R, G, B or Y)")
+        return ports
 
     def step(self):
         p = self.p
         o = self.out
-        h, w = self._hw
         n = min(p.n_views, p.max_views)
         az = (np.asarray(self.x("azimuths"), np.float64).ravel() if self.has_input("azimuths")
               else self._default_az)
@@ -184,21 +224,21 @@ class CameraViews(Group):
         img = self.x("image")
         if img.dtype != np.float32 or not img.flags.c_contiguous:
             img = np.ascontiguousarray(img, dtype=np.float32)
-        if self._colour and self._nch:
-            CK.rgb_block_grey_kernel(img, p.kappa, self._block, o["grey"])   # one pass: Y and the κ-block means
+        blk = o["blocks"] if p.blocks else self._block
+        if self._colour and (self._nch or p.blocks):
+            CK.rgb_block_grey_kernel(img, p.kappa, blk, o["grey"])   # one pass: Y and the κ-block means
         elif self._colour:
             from groups.vision.gist import luminance_kernel
             luminance_kernel(img, o["grey"])
         else:
             o["grey"][...] = img
+            if self._nch or p.blocks:
+                CK.block_mean_kernel(img[:, :, None], p.kappa, blk)
         if self._nch == 0:
             o["gist"][...] = 0.0
             return
-        self._channels(img)
-        k = p.kappa
-        self._starts[:] = 0
-        self._starts[:n] = np.mod(np.round(cols / k).astype(np.int64) - self._nw // 2, self._wk)
-        CK.view_windows_kernel(self._prof[:self._nch], self._starts, self._nw, o["valid"], True, o["gist"])
+        self._desc.channels(blk)
+        self._desc.windows(cols, o["valid"], o["gist"])
 
     @classmethod
     def example_inputs(cls, params, rng):
@@ -207,6 +247,88 @@ class CameraViews(Group):
     @classmethod
     def example_params(cls, tmp_path):
         return {"view_width": 64, "n_views": 5, "max_views": 5, "sigma": 4.0, "wavelength": 8.0}
+
+    @classmethod
+    def example_size(cls):
+        return None
+
+
+@register_group("place.cxt_gist_views")
+class GistViews(Group):
+    """The global descriptors d^g of the images cut by ``place.cxt_views``, in a
+    group of their own.
+
+        d^g_v = [p_lum, p_a, p_b, p_θ1 … p_θ4] restricted to the columns of image v
+        (allprof), each profile p(col) = (1/(H/κ)) Σ_u C_κ(u, col) min-max
+        normalised over the image
+
+    ``../shared/papers/002_6d8cf0c345f63bc2.txt`` sect. V-B.2 (proflum, profcol,
+    profgab, allprof; the Gabor bank of eq. 9; N_GD = 7·view_W/κ) and Tab. II
+    (view_W = 440, κ = 4, γ = 0.7, ψ = 0, σ_g = 16 px, λ = 32 px). The same numbers
+    as ``place.cxt_views`` computing them itself (one implementation), from its
+    ``blocks`` (the κ-block means of the panorama) and its image centres: split off
+    so that the local pathway (the Deriche gradient of ``views.grey``) does not wait
+    for the descriptors, and the two can run on different threads (``prefetch``
+    may stage the camera, the cut and the gradient without this group).
+
+    Outputs: ``gist`` (V, N_GD), zeros for the images not valid.
+
+    Params: ``view_width`` [px] and ``kappa`` κ (as ``place.cxt_views``, which cut
+    the images); ``descriptor``; Gabor ``sigma``, ``gamma``, ``wavelength``, ``psi``,
+    ``n_orientations``.
+    """
+
+    params = {
+        "view_width": Param(440, int, low=4, unit="px", doc="view_W, width of each image (Tab. II)"),
+        "descriptor": Param("allprof", str, choices=_DESCRIPTORS[1:], doc="global descriptor d^g"),
+        "kappa": Param(4, int, low=1, doc="subsampling factor κ of the blocks (Tab. II)"),
+        **_GABOR_PARAMS,
+    }
+    roles = {
+        "blocks": Input(required=True, ndim=3, dtype="float",
+                        doc="κ-block means of the panorama (H/κ, W/κ, 3 RGB or 1 grey), place.cxt_views.blocks"),
+        "centres": Input(required=True, ndim=1, dtype="float", doc="centre column of each image (V,) [px]"),
+        "valid": Input(ndim=1, dtype="number", doc="1 for the images of this panorama (V,)"),
+    }
+    main_output = "gist"
+
+    def setup(self, inputs):
+        p = self.p
+        hk, wk, c = inputs["blocks"][0].shape
+        if c not in (1, 3):
+            raise BuildError(f"group '{self.name}': input 'blocks' has {c} channels, expected 3 (RGB) or 1 (grey)")
+        if p.descriptor in ("profcol", "allprof") and c != 3:
+            raise BuildError(f"group '{self.name}': descriptor '{p.descriptor}' needs RGB blocks "
+                             f"(an RGB camera); got {c} channel")
+        if p.view_width // p.kappa > wk:
+            raise BuildError(f"group '{self.name}': view_width={p.view_width} px is wider than the "
+                             f"{wk * p.kappa}-column panorama")
+        self._desc = _ViewDescriptors(p, hk, wk, c == 3)
+        self._v = int(np.prod(inputs["centres"][0].shape))
+        self.shape = (self._v, self._desc.size)
+        return {"gist": Port(self.shape, np.float32, "global descriptor of each image")}
+
+    def step(self):
+        blk = self.x("blocks")
+        if blk.dtype != np.float32 or not blk.flags.c_contiguous:
+            blk = np.ascontiguousarray(blk, dtype=np.float32)
+        centres = np.asarray(self.x("centres"), np.float64).ravel()
+        valid = (np.asarray(self.x("valid"), np.float32).ravel() if self.has_input("valid")
+                 else (centres >= 0).astype(np.float32))
+        if not np.any(valid > 0):
+            self.out["gist"][...] = 0.0
+            return
+        self._desc.channels(blk)
+        self._desc.windows(centres, valid, self.out["gist"])   # (the invalid images' windows: zeros)
+
+    @classmethod
+    def example_inputs(cls, params, rng):
+        return {"blocks": [rng.random((12, 60, 3), dtype=np.float32)],
+                "centres": [np.array([0.0, 48.0, 96.0, 144.0, 192.0], np.float32)]}
+
+    @classmethod
+    def example_params(cls, tmp_path):
+        return {"view_width": 64, "sigma": 4.0, "wavelength": 8.0}
 
     @classmethod
     def example_size(cls):

@@ -1,16 +1,19 @@
 """The ray caster: kernel vs numpy reference, the column convention, geometry,
 colour, textures, distractors and the camera model."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
+from numba import njit
 
 from groups.io.world.description import load_world, parse_world
-from groups.io.world.render import Renderer, apply_camera, occlusion_columns
+from groups.io.world.render import TMIN, Renderer, apply_camera, occlusion_columns
 from groups.io.world.scene import build_scene, get_scene
 from groups.io.world.textures import LUMA
 
 TWO_PI = 2 * math.pi
+ROOT = Path(__file__).resolve().parents[2]
 POSES = {"room": (2.3, 2.1, 0.3), "campus": (12.0, 14.0, 1.0), "corridor": (41.0, 1.0, 2.0),
          "grid9": (0.5, 1.25, -0.4)}
 
@@ -39,6 +42,151 @@ def test_kernel_matches_numpy_reference(name, colour):
     assert np.mean(diff > 1e-6) < 0.005, np.mean(diff > 1e-6)
     assert diff.mean() < 1e-3
     assert 0.0 <= fast.min() and fast.max() <= 1.0
+
+
+def _poses_near_the_solids(r, rng, n_random):
+    """Camera positions that stress the culling of the kernel: random ones in the
+    world's area, and for every solid (walls, box faces, cylinders, distractors)
+    positions exactly on it, just inside / outside its ``CULL_NEAR`` margin, on its
+    ends and on the extension of a segment (where its arc is degenerate)."""
+    seg, circ = r.scene.geometry.seg, r.circ
+    xs, ys = seg[:, [0, 2]], seg[:, [1, 3]]
+    lo = np.minimum(xs.min(), circ[:, 0].min() if len(circ) else xs.min()) - 5.0
+    hi = np.maximum(xs.max(), circ[:, 0].max() if len(circ) else xs.max()) + 5.0
+    ylo = np.minimum(ys.min(), circ[:, 1].min() if len(circ) else ys.min()) - 5.0
+    yhi = np.maximum(ys.max(), circ[:, 1].max() if len(circ) else ys.max()) + 5.0
+    pts = [np.column_stack([rng.uniform(lo, hi, n_random), rng.uniform(ylo, yhi, n_random)])]
+    offsets = np.array([0.0, 1e-12, -1e-9, 1e-4, -1e-4, 0.999e-3, 1.001e-3, -2e-3, 0.05])
+    for s in rng.choice(len(seg), min(len(seg), 8), replace=False):
+        a, b = seg[s, 0:2], seg[s, 2:4]
+        e = b - a
+        nrm = np.array([-e[1], e[0]]) / np.hypot(*e)
+        for v in (0.0, 0.5, 1.0, 1.3, -0.7, rng.uniform()):      # ends, middle, line extension
+            pts.append((a + v * e)[None] + offsets[:, None] * nrm[None])
+    for c in rng.choice(len(circ), min(len(circ), 8), replace=False):
+        centre, rad = circ[c, 0:2], circ[c, 2]
+        ang = rng.uniform(0, TWO_PI)
+        u = np.array([math.cos(ang), math.sin(ang)])
+        for d in (0.0, 0.5 * rad, rad, rad + 1e-12, rad + 0.999e-3, rad + 1.001e-3, rad + 0.3):
+            pts.append((centre + d * u)[None])
+    return np.vstack(pts)
+
+
+@pytest.mark.parametrize("name", ["campus", "room", "corridor", "grid9", "cxt_abc"])
+def test_culled_kernel_is_bit_identical_to_the_exhaustive_one(name):
+    """The culling (each solid tried only by the columns its arc of azimuths
+    covers) and the row-wise background change no bit of the image: at many poses,
+    on and near every kind of solid, inside cylinders and distractors, with
+    headings that put rays exactly along walls, at widths narrower than a block
+    of columns and not multiples of it."""
+    from groups.io.world.groups import random_walkers
+    from groups.io.world.render import CULL_BLOCK
+    from groups.io.world.scene import distractor_rows
+    world = load_world(name if name != "cxt_abc" else ROOT / "groups/io/world/cxt_abc.yaml")
+    rng = np.random.default_rng(7)
+    for colour, (W, H) in ((True, (240, 12)), (False, (97, 8)), (True, (CULL_BLOCK - 3, 4))):
+        scene = get_scene(world, colour)
+        r = Renderer(scene, W, H)
+        extra = random_walkers(world, 6, rng, scene)
+        r.add_distractors(distractor_rows(scene, extra), extra)
+        pts = _poses_near_the_solids(r, rng, 40)
+        a, b = r.new_image(), r.new_image()
+        for i, (x, y) in enumerate(pts):
+            r.set_time(0.37 * i, enabled=i % 5 != 0)           # distractors moving, sometimes hidden
+            k = int(rng.integers(0, 4))
+            theta = (rng.uniform(-10, 10), 0.0, math.pi / 2, k * r.dalpha + 1e-13)[k]
+            r.render(x, y, theta, a)
+            r.render(x, y, theta, b, exhaustive=True)
+            assert np.array_equal(a.view(np.uint32), b.view(np.uint32)), (name, colour, W, x, y, theta)
+    # the bench's size, a few poses along its route
+    scene = get_scene(world, True)
+    r = Renderer(scene, 1500, 240)
+    a, b = r.new_image(), r.new_image()
+    x0, y0, _ = world.start
+    for i in range(3):
+        r.set_time(1.3 * i)
+        r.render(x0 + 2.1 * i, y0 - 0.7 * i, 0.4 * i, a)
+        r.render(x0 + 2.1 * i, y0 - 0.7 * i, 0.4 * i, b, exhaustive=True)
+        assert np.array_equal(a.view(np.uint32), b.view(np.uint32))
+        assert a.std() > 0.01                                   # not a blank image
+
+
+@njit(cache=True)
+def _accepted_hits(px, py, theta0, dalpha, W, seg, circ):
+    """Which (column, solid) pairs the kernel's own hit tests accept (the same
+    float formulas as ``render_kernel``): what the culling must keep."""
+    hs = np.zeros((W, seg.shape[0]), np.bool_)
+    hc = np.zeros((W, circ.shape[0]), np.bool_)
+    for j in range(W):
+        a = theta0 - j * dalpha
+        dx = math.cos(a)
+        dy = math.sin(a)
+        for s in range(seg.shape[0]):
+            x0 = seg[s, 0]
+            y0 = seg[s, 1]
+            ex = seg[s, 2] - x0
+            ey = seg[s, 3] - y0
+            den = dx * ey - dy * ex
+            if den == 0.0:
+                continue
+            wx = x0 - px
+            wy = y0 - py
+            t = (wx * ey - wy * ex) / den
+            u = (wx * dy - wy * dx) / den
+            hs[j, s] = t > TMIN and 0.0 <= u <= 1.0
+        for c in range(circ.shape[0]):
+            cx = circ[c, 0] - px
+            cy = circ[c, 1] - py
+            r = circ[c, 2]
+            tc = cx * dx + cy * dy
+            d2 = cx * cx + cy * cy - tc * tc
+            if d2 >= r * r:
+                continue
+            dt = math.sqrt(r * r - d2)
+            hc[j, c] = tc - dt > TMIN or tc + dt > TMIN
+    return hs, hc
+
+
+@pytest.mark.parametrize("name", ["campus", "corridor", "cxt_abc"])
+def test_culling_keeps_every_solid_a_column_hits(name):
+    """Column by column (blocks of one column), every solid whose hit the kernel
+    accepts is among the culling's candidates, at poses on and near the solids
+    and with headings that put rays on the arcs' ends: the culling is exact, not
+    only on the images the other test happens to render."""
+    from groups.io.world.render import cull_solids
+    world = load_world(name if name != "cxt_abc" else ROOT / "groups/io/world/cxt_abc.yaml")
+    rng = np.random.default_rng(3)
+    r = Renderer(get_scene(world, False), 360, 4)
+    r.set_time(2.0)
+    seg, circ = r.scene.geometry.seg, r.circ
+    for x, y in _poses_near_the_solids(r, rng, 30):
+        theta = rng.uniform(-10, 10) if rng.uniform() < 0.5 else math.atan2(seg[0, 3] - y, seg[0, 2] - x)
+        hs, hc = _accepted_hits(x, y, theta, r.dalpha, r.width, seg, circ)
+        sl, sn, cl, cn = cull_solids(x, y, theta, r.dalpha, r.width, seg, circ, 1)
+        for hits, lst, cnt in ((hs, sl, sn), (hc, cl, cn)):
+            kept = np.zeros_like(hits)
+            listed = np.arange(lst.shape[1])[None, :] < cnt[:, None]
+            kept[np.nonzero(listed)[0], lst[listed]] = True
+            assert not (hits & ~kept).any(), (name, x, y, theta, np.argwhere(hits & ~kept)[:3])
+
+
+def test_culling_keeps_few_solids_per_block_and_all_near_ones():
+    """The culling does cull (a camera in the campus tries a few solids per
+    column, not all), and a camera on a wall or inside a cylinder keeps that solid
+    in every block."""
+    from groups.io.world.render import cull_solids
+    r = Renderer(get_scene(load_world("campus"), True), 1500, 240)
+    seg, circ = r.scene.geometry.seg, r.circ
+    x, y, _ = load_world("campus").start
+    _, sn, _, cn = cull_solids(x, y, 0.3, r.dalpha, 1500, seg, circ, 8)
+    assert sn.mean() < 0.25 * len(seg) and cn.mean() < 0.25 * len(circ)
+    mid = 0.5 * (seg[3, 0:2] + seg[3, 2:4])
+    sl, sn, _, _ = cull_solids(mid[0], mid[1], 0.3, r.dalpha, 1500, seg, circ, 8)
+    assert all(3 in sl[b, :sn[b]] for b in range(len(sn)))
+    _, _, cl, cn = cull_solids(circ[2, 0], circ[2, 1], 0.3, r.dalpha, 1500, seg, circ, 8)
+    assert all(2 in cl[b, :cn[b]] for b in range(len(cn)))
+    # ascending indices in every block: the kernel meets the hits in the exhaustive order
+    assert all(np.all(np.diff(sl[b, :sn[b]]) > 0) for b in range(len(sn)))
 
 
 def test_reference_agrees_with_cylindrical_rows_and_wide_fov():

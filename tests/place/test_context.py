@@ -220,6 +220,84 @@ def test_views_descriptor_windows():
     np.testing.assert_allclose(h2.out["gist"][0], [0, 0, 1, 1, 1, 1, 0, 0])
 
 
+@pytest.mark.parametrize("descriptor, colour", [("allprof", True), ("profcol", True), ("profgab", False),
+                                                ("proflum", False)])
+def test_gist_views_equal_views_computing_the_descriptors(descriptor, colour):
+    """place.cxt_gist_views on place.cxt_views' blocks gives the descriptors that
+    cxt_views computes itself, bit for bit (fewer images than max_views, images
+    across the wrap), and the cut and the grey image do not change with blocks."""
+    rng = np.random.default_rng(11)
+    shape = (48, 240, 3) if colour else (48, 240)
+    common = {"n_views": 4, "max_views": 6, "view_width": 64, "sigma": 4.0, "wavelength": 8.0, "heading": 7.0}
+    for trial in range(3):
+        img = rng.random(shape, dtype=np.float32) ** (1 + trial)
+        az = np.mod(0.3 * trial - np.arange(240) * 2 * np.pi / 240, 2 * np.pi).astype(np.float32)
+        whole = drive("place.cxt_views", {**common, "descriptor": descriptor}, {"image": [img], "azimuths": [az]})
+        whole.step()
+        cut = drive("place.cxt_views", {**common, "descriptor": "none", "blocks": True},
+                    {"image": [img], "azimuths": [az]})
+        cut.step()
+        for k in ("grey", "centre", "valid", "azimuth", "count"):
+            assert np.array_equal(cut.out[k], whole.out[k]), k
+        gv = drive("place.cxt_gist_views", {"view_width": 64, "sigma": 4.0, "wavelength": 8.0,
+                                            "descriptor": descriptor},
+                   {"blocks": [cut.out["blocks"]], "centres": [cut.out["centre"]], "valid": [cut.out["valid"]]})
+        gv.step()
+        assert gv.out["gist"].shape == whole.out["gist"].shape
+        assert np.array_equal(gv.out["gist"].view(np.uint32), whole.out["gist"].view(np.uint32))
+        assert gv.out["gist"][:4].std() > 0.1 and not gv.out["gist"][4:].any()
+
+
+def test_gist_views_reject_grey_blocks_for_colour_descriptors():
+    from neurosim import BuildError
+    with pytest.raises(BuildError, match="RGB"):
+        drive("place.cxt_gist_views", {"descriptor": "profcol", "view_width": 32},
+              {"blocks": [np.zeros((12, 60, 1), np.float32)], "centres": [np.zeros(3, np.float32)]})
+
+
+def test_split_descriptors_leave_cxt_lp_unchanged_and_balance_prefetch(tmp_path):
+    """networks/cxt_lp.yaml computes the descriptors in place.cxt_gist_views; with
+    cxt_views computing them itself (the previous form) every output of a short
+    run is the same, bit for bit. The descriptors and the gradient are two
+    open-loop chains from the cut, so that prefetch's worker can take camera, cut
+    and gradient and leave the descriptors to the main thread."""
+    from neurosim.network import build
+    from neurosim.prefetch import open_loop_sources
+    from neurosim.spec import load_spec
+    text = (ROOT / "networks/cxt_lp.yaml").read_text()
+    start, end = text.index("  # the descriptors in a group"), text.index("  gist:\n")
+    base = ROOT / "networks/cxt_base.yaml"
+    single = (text[:start] + text[end:]).replace("include: cxt_base.yaml", f"include: {base}")
+    single = single.replace("  - {from: views.blocks, to: gist_views, role: blocks}\n"
+                            "  - {from: views.centre, to: gist_views, role: centres}\n"
+                            "  - {from: views.valid, to: gist_views, role: valid}\n"
+                            "  - {from: gist_views, to: gist, role: descriptors}\n",
+                            "  - {from: views.gist, to: gist, role: descriptors}\n")
+    assert "gist_views" not in single
+    (tmp_path / "single.yaml").write_text(single)
+    ov = {"world": str(ROOT / "groups/io/world/cxt_abc.yaml"), "groups.robot.params.start": [0.0, 0.0],
+          "groups.robot.params.end": [63.1, 0.0], "step": 2.0, "width": 600, "height": 120,
+          "view_width": 176, "n_views": 7, "places": 64, "contexts": 64, "landmarks": 2048, "gists": 512}
+    nets = [build(load_spec(path, ov, record=[]), seed=0)
+            for path in (ROOT / "networks/cxt_lp.yaml", tmp_path / "single.yaml")]
+    split, one = nets
+    assert "gist_views" in split.groups and "gist_views" not in one.groups
+    for _ in range(8):
+        for net in nets:
+            net.step()
+        assert np.array_equal(split.groups["gist_views"].out["gist"], one.groups["views"].out["gist"])
+        for g in ("gist", "contexts", "landmarks", "places", "focus", "rhotheta"):
+            for k, a in split.groups[g].out.items():
+                assert np.array_equal(a, one.groups[g].out[k]), (g, k)
+    assert split.groups["places"].active >= 2 and split.groups["gist_views"].out["gist"].std() > 0.1
+    src = open_loop_sources(split)
+    assert {"views", "gradient", "gist_views", "focus"} <= set(src)
+    assert not any(l.source.name == "gist_views" and l.target.name in ("gradient", "focus", "rhotheta")
+                   for l in split.links)
+    for net in nets:
+        net.close()
+
+
 def test_cxt_lp_on_the_synthetic_route_quick():
     from neurosim.network import build
     from neurosim.spec import load_spec

@@ -19,9 +19,11 @@ Conventions (used by every output of the world groups):
 
 Geometry: every solid is a vertical rectangle (segment ``a→b`` with a bottom and
 a top height) or a vertical cylinder. For each column the kernel intersects the
-ray with every solid, keeps the hits sorted by distance, and paints the rows each
+ray with the solids that can meet it (per frame, each solid's arc of azimuths
+seen from the camera selects the blocks of columns that try it: exact culling,
+see :func:`cull_solids`), keeps the hits sorted by distance, and paints the rows each
 hit covers front to back (a low object does not hide a tall wall behind it);
-rows left unpainted see the floor, the ceiling or the sky (and a far skyline).
+rows no solid covers see the floor, the ceiling or the sky (and a far skyline).
 Textures are stored column-major (a vertical run of pixels on a wall reads
 contiguous texels) and sampled nearest-texel from a mip level chosen from the pixel
 footprint (no aliasing into noise at a distance). Per-row tables (floor and
@@ -45,6 +47,8 @@ TMIN = 1e-4          # m: surfaces nearer than this are ignored (camera on a fac
 MAX_HITS = 48        # surfaces kept per column, nearest first
 MIN_COS = 0.2        # grazing faces: cap the footprint growth (1 / cos incidence)
 TWO_PI = 2.0 * math.pi
+CULL_BLOCK = 8       # columns per block sharing one list of candidate solids
+CULL_NEAR = 1e-3     # m: a camera this near a solid tests it in every column
 
 PROJECTIONS = ("equirectangular", "cylindrical")
 
@@ -59,15 +63,125 @@ def _mip(texels, nl):
 
 
 @njit(nogil=True, cache=True)
+def _column_range(theta0, dalpha, W, lo, span):
+    """Columns ``j0 .. j1`` (``j0`` may be negative, ``j1`` may reach past ``W − 1``:
+    they wrap) whose azimuth ``theta0 − j dalpha`` lies in the counter-clockwise arc
+    ``[lo, lo + span]``, widened by one column on each side so that the rounding of
+    the bounds and of the column azimuths cannot drop a column; ``(0, W − 1)`` when
+    the widened arc covers the whole turn."""
+    q = theta0 - lo
+    q -= TWO_PI * math.floor(q / TWO_PI)               # theta0 − lo in [0, 2π)
+    j0 = int(math.floor((q - span) / dalpha)) - 1
+    j1 = int(math.ceil(q / dalpha)) + 1
+    if j1 - j0 + 1 >= W:
+        return 0, W - 1
+    return j0, j1
+
+
+@njit(nogil=True, cache=True)
+def _add_to_blocks(lst, cnt, s, j0, j1, W, cb):
+    """Append solid ``s`` to the candidate list of every block of ``cb`` columns
+    that meets columns ``j0 .. j1`` (wrapping at ``W``), once per block."""
+    if j0 < 0:
+        _add_span(lst, cnt, s, j0 + W, W - 1, cb)
+        _add_span(lst, cnt, s, 0, j1, cb)
+    elif j1 >= W:
+        _add_span(lst, cnt, s, j0, W - 1, cb)
+        _add_span(lst, cnt, s, 0, j1 - W, cb)
+    else:
+        _add_span(lst, cnt, s, j0, j1, cb)
+
+
+@njit(nogil=True, cache=True)
+def _add_span(lst, cnt, s, j0, j1, cb):
+    for b in range(j0 // cb, j1 // cb + 1):
+        n = cnt[b]
+        if n == 0 or lst[b, n - 1] != s:     # the two parts of a wrapped range may share a block
+            lst[b, n] = s
+            cnt[b] = n + 1
+
+
+@njit(nogil=True, cache=True)
+def cull_solids(px, py, theta0, dalpha, W, seg, circ, cb, cull=True):
+    """Per block of ``cb`` columns, the segments and the cylinders its rays may hit
+    (ascending indices: the kernel meets the hits in the same order as when it
+    tries every solid). A solid is left out of a block only where no ray of the
+    block can hit it *as the kernel computes the hit*: the solid, seen from the
+    camera, spans the arc between the azimuths of its ends (a segment: the shorter
+    arc, less than π since the camera is not on it) or of its tangents (a
+    cylinder: centre ± asin(r / d)); the arc is widened by a column on each side,
+    far more than the rounding of the hit tests (≲ 1e-12 rad at world scales), so
+    a column outside it is rejected by the kernel's own test too. A camera within
+    ``CULL_NEAR`` of a solid (on or inside it, where the arc is near or beyond π and
+    its rounding matters) tests that solid in every column; so does every column
+    with ``cull=False`` (the exhaustive form the tests compare with, bit for bit)."""
+    nb = (W + cb - 1) // cb
+    nseg = seg.shape[0]
+    ncirc = circ.shape[0]
+    seg_l = np.empty((nb, max(nseg, 1)), np.int64)
+    seg_n = np.zeros(nb, np.int64)
+    circ_l = np.empty((nb, max(ncirc, 1)), np.int64)
+    circ_n = np.zeros(nb, np.int64)
+    for s in range(nseg):
+        x0 = seg[s, 0]
+        y0 = seg[s, 1]
+        ex = seg[s, 2] - x0
+        ey = seg[s, 3] - y0
+        l2 = ex * ex + ey * ey
+        # distance from the camera to the segment (nearest point at parameter v)
+        v = ((px - x0) * ex + (py - y0) * ey) / l2 if l2 > 0.0 else 0.0
+        v = 0.0 if v < 0.0 else (1.0 if v > 1.0 else v)
+        qx = x0 + v * ex - px
+        qy = y0 + v * ey - py
+        if not cull or math.sqrt(qx * qx + qy * qy) < CULL_NEAR + 1e-6 * math.sqrt(l2):
+            j0, j1 = 0, W - 1
+        else:
+            a0 = math.atan2(y0 - py, x0 - px)
+            a1 = math.atan2(seg[s, 3] - py, seg[s, 2] - px)
+            span = a1 - a0
+            span -= TWO_PI * math.floor(span / TWO_PI)
+            lo = a0
+            if span > math.pi:           # the arc runs from the other end
+                lo = a1
+                span = TWO_PI - span
+            j0, j1 = _column_range(theta0, dalpha, W, lo, span)
+        _add_to_blocks(seg_l, seg_n, s, j0, j1, W, cb)
+    for c in range(ncirc):
+        cx = circ[c, 0] - px
+        cy = circ[c, 1] - py
+        r = circ[c, CCR]
+        d = math.sqrt(cx * cx + cy * cy)
+        if not cull or d < r + CULL_NEAR:
+            j0, j1 = 0, W - 1
+        else:
+            beta = math.asin(r / d) if r > 0.0 else 0.0
+            j0, j1 = _column_range(theta0, dalpha, W, math.atan2(cy, cx) - beta, 2.0 * beta)
+        _add_to_blocks(circ_l, circ_n, c, j0, j1, W, cb)
+    return seg_l, seg_n, circ_l, circ_n
+
+
+@njit(nogil=True, cache=True)
 def render_kernel(px, py, hc, theta0, dalpha, dphi, tan_rows, bg_i, bg_d, sky_rows, seg, circ,
-                  levels, scales, nlev, atlas, env, fog_col, skyline_tan, skyline_col, out):
+                  levels, scales, nlev, atlas, env, fog_col, skyline_tan, skyline_col, out, cull=True):
     """Render the panorama seen from (px, py) at camera height ``hc`` into ``out``
-    (H, W, C), C = 1 or 3; column ``j`` looks at world azimuth ``theta0 - j * dalpha``.
+    (H, W, C), C = 1 or 3; column ``j`` looks at world azimuth ``theta0 - j * dalpha``;
+    ``cull=False`` tries every solid in every column (the same image, slower).
 
     ``bg_i[r] = (kind, offset, width, height)`` and ``bg_d[r] = (t, ku, kv, fog)``
     describe what row ``r`` sees when no solid covers it: kind 0 a textured
     plane (floor or ceiling) at distance ``t`` sampled at texel
-    ``(floor(x ku), floor(y kv))``, kind 1 the sky."""
+    ``(floor(x ku), floor(y kv))``, kind 1 the sky.
+
+    Three differences with the kernel before (session 3; the old kernel was
+    checked bit for bit against this one on every built-in world before it was
+    removed: the arithmetic of every pixel is the same, in the same order),
+    together 4.8 ms → 3.2 ms on campus at 1500×240 RGB:
+    each column only tries the solids :func:`cull_solids` keeps for its block of
+    ``CULL_BLOCK`` columns (a building's walls face a few tens of degrees, not
+    360°; −0.6 ms); the floor, ceiling and sky are painted first everywhere, a row
+    at a time (a floor row's texels are neighbours in the atlas, a column's jump
+    across it), and the solids over them, column by column, front to back; the
+    three channels of a colour pixel are written without a loop."""
     H, W, C = out.shape
     hit_t = np.empty(MAX_HITS)
     hit_kind = np.empty(MAX_HITS, np.int64)
@@ -76,18 +190,73 @@ def render_kernel(px, py, hc, theta0, dalpha, dphi, tan_rows, bg_i, bg_d, sky_ro
     hit_sh = np.empty(MAX_HITS)
     hit_cos = np.empty(MAX_HITS)
     painted = np.empty(H, np.bool_)
+    col_dx = np.empty(W)
+    col_dy = np.empty(W)
+    col_b = np.empty(W, np.int64)            # skyline bin of each column
+    col_idx = np.empty(W, np.int64)
     amb, lx, ly, foginv = env[E_AMB], env[E_LX], env[E_LY], env[E_FOGINV]
     nbins = skyline_tan.shape[0]
     has_skyline = skyline_tan[0] > -0.5
-    nseg = seg.shape[0]
-    ncirc = circ.shape[0]
+    seg_l, seg_n, circ_l, circ_n = cull_solids(px, py, theta0, dalpha, W, seg, circ, CULL_BLOCK, cull)
     for j in range(W):
         a = theta0 - j * dalpha
-        dx = math.cos(a)
-        dy = math.sin(a)
+        col_dx[j] = math.cos(a)
+        col_dy[j] = math.sin(a)
+        aw = a - TWO_PI * math.floor(a / TWO_PI)
+        b = int(aw / TWO_PI * nbins)
+        col_b[j] = b if b < nbins else nbins - 1
+    # ---- floor, ceiling and sky everywhere, a row at a time (a floor row's texels
+    # are neighbours in the atlas, a column's jump across it); the solids are
+    # painted over them below, column by column
+    f0 = fog_col[0]
+    for r in range(H):
+        o = out[r]
+        if bg_i[r, 0] == 0:
+            t = bg_d[r, 0]
+            th = bg_i[r, 3]
+            ku = bg_d[r, 1]
+            kv = bg_d[r, 2]
+            mu = bg_i[r, 2] - 1
+            mv = th - 1
+            off = bg_i[r, 1]
+            f = bg_d[r, 3]
+            g = 1.0 - f
+            for j in range(W):          # the texel indices first: a loop without branches
+                iu = int(math.floor((px + t * col_dx[j]) * ku)) & mu
+                iv = int(math.floor((py + t * col_dy[j]) * kv)) & mv
+                col_idx[j] = off + iu * th + iv
+            for j in range(W):
+                idx = col_idx[j]
+                if C == 1:
+                    o[j, 0] = atlas[idx, 0] * g + f0 * f
+                else:
+                    o[j, 0] = atlas[idx, 0] * g + f0 * f
+                    o[j, 1] = atlas[idx, 1] * g + fog_col[1] * f
+                    o[j, 2] = atlas[idx, 2] * g + fog_col[2] * f
+        else:
+            tr = tan_rows[r]
+            for j in range(W):
+                if has_skyline and tr < skyline_tan[col_b[j]]:
+                    if C == 1:
+                        o[j, 0] = skyline_col[0]
+                    else:
+                        o[j, 0] = skyline_col[0]
+                        o[j, 1] = skyline_col[1]
+                        o[j, 2] = skyline_col[2]
+                elif C == 1:
+                    o[j, 0] = sky_rows[r, 0]
+                else:
+                    o[j, 0] = sky_rows[r, 0]
+                    o[j, 1] = sky_rows[r, 1]
+                    o[j, 2] = sky_rows[r, 2]
+    for j in range(W):
+        blk = j // CULL_BLOCK
+        dx = col_dx[j]
+        dy = col_dy[j]
         n = 0
         # ---- intersections, kept sorted by distance (insertion; few per column)
-        for s in range(nseg):
+        for q in range(seg_n[blk]):
+            s = seg_l[blk, q]
             x0 = seg[s, 0]
             y0 = seg[s, 1]
             ex = seg[s, 2] - x0
@@ -123,7 +292,8 @@ def render_kernel(px, py, hc, theta0, dalpha, dphi, tan_rows, bg_i, bg_d, sky_ro
             hit_cos[k] = abs(den) / ln
             if n < MAX_HITS:
                 n += 1
-        for c in range(ncirc):
+        for q in range(circ_n[blk]):
+            c = circ_l[blk, q]
             cx = circ[c, 0] - px
             cy = circ[c, 1] - py
             r = circ[c, CCR]
@@ -234,44 +404,16 @@ def render_kernel(px, py, hc, theta0, dalpha, dphi, tan_rows, bg_i, bg_d, sky_ro
                 else:
                     iv &= th - 1
                 idx = base + iv
-                if C == 1:          # grey: one channel, written without an inner loop
+                if C == 1:          # one or three channels, written without an inner loop
                     out[r, j, 0] = atlas[idx, 0] * g + fog_col[0] * f
                 else:
-                    for ch in range(C):
-                        out[r, j, ch] = atlas[idx, ch] * g + fog_col[ch] * f
+                    out[r, j, 0] = atlas[idx, 0] * g + fog_col[0] * f
+                    out[r, j, 1] = atlas[idx, 1] * g + fog_col[1] * f
+                    out[r, j, 2] = atlas[idx, 2] * g + fog_col[2] * f
                 painted[r] = True
                 left -= 1
             if left == 0:
                 break
-        if left == 0:
-            continue
-        # ---- floor, ceiling, sky for the rows no solid covers
-        aw = a - TWO_PI * math.floor(a / TWO_PI)
-        b = int(aw / TWO_PI * nbins)
-        if b >= nbins:
-            b = nbins - 1
-        for r in range(H):
-            if painted[r]:
-                continue
-            if bg_i[r, 0] == 0:
-                t = bg_d[r, 0]
-                th = bg_i[r, 3]
-                iu = int(math.floor((px + t * dx) * bg_d[r, 1])) & (bg_i[r, 2] - 1)
-                iv = int(math.floor((py + t * dy) * bg_d[r, 2])) & (th - 1)
-                f = bg_d[r, 3]
-                g = 1.0 - f
-                idx = bg_i[r, 1] + iu * th + iv
-                if C == 1:
-                    out[r, j, 0] = atlas[idx, 0] * g + fog_col[0] * f
-                else:
-                    for ch in range(C):
-                        out[r, j, ch] = atlas[idx, ch] * g + fog_col[ch] * f
-            elif has_skyline and tan_rows[r] < skyline_tan[b]:
-                for ch in range(C):
-                    out[r, j, ch] = skyline_col[ch]
-            else:
-                for ch in range(C):
-                    out[r, j, ch] = sky_rows[r, ch]
 
 
 def render_reference(px, py, hc, theta0, dalpha, dphi, tan_rows, bg_i, bg_d, sky_rows, seg, circ,
@@ -486,13 +628,18 @@ class Renderer:
         return np.zeros(shape, np.float32)
 
     def render(self, x: float, y: float, theta0: float, out: np.ndarray | None = None,
-               reference: bool = False) -> np.ndarray:
+               reference: bool = False, exhaustive: bool = False) -> np.ndarray:
         """The panorama at (x, y) whose column 0 looks at world azimuth ``theta0``
-        (radians): (H, W) grey or (H, W, 3) RGB float32, written into ``out``."""
+        (radians): (H, W) grey or (H, W, 3) RGB float32, written into ``out``.
+        ``reference``: the plain-numpy renderer; ``exhaustive``: the kernel without
+        its culling (the same image bit for bit, slower; for tests and timing)."""
         if out is None:
             out = self.new_image()
         out3 = out.reshape(self.height, self.width, self.channels)
-        (render_reference if reference else render_kernel)(*self.args(x, y, theta0, out3))
+        if reference:
+            render_reference(*self.args(x, y, theta0, out3))
+        else:
+            render_kernel(*self.args(x, y, theta0, out3), not exhaustive)
         return out
 
     def column_azimuths(self, theta0: float) -> np.ndarray:
@@ -536,5 +683,6 @@ def occlusion_columns(azimuth: np.ndarray, start_deg: float, end_deg: float) -> 
     return np.mod(azimuth - a0 + 1e-9, TWO_PI) < span
 
 
-__all__ = ["Renderer", "render_kernel", "render_reference", "apply_camera", "occlusion_columns",
+__all__ = ["Renderer", "render_kernel", "cull_solids", "render_reference",
+           "apply_camera", "occlusion_columns",
            "PROJECTIONS", "TMIN", "MAX_HITS"]
