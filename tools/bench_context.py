@@ -9,7 +9,12 @@ protocol, sect. V-A) and learns with them.
 Start and end are measured under the same load: after the long run, a fresh
 network (the start) and the long-run one (the end) are timed in alternating
 windows of ``chunk`` panoramas, so that a change of the machine's load between
-the two does not show as a change of cost. Keys:
+the two does not show as a change of cost. The rates are those of a long run:
+each window is timed from the end of its first panorama to the end of its last
+(a run starts with the prefetch pipeline empty — its first panorama's sources
+cannot have been computed ahead — which a user's single long run pays once, and
+which alternating short windows would pay every ``chunk`` panoramas: one
+panorama's sources unoverlapped in ten). Keys:
 
 - ``cxt_lp_pano_per_s_start`` / ``_end``: whole network, live rendering included,
   run with ``prefetch`` (the robot, the camera, the cut into images and the
@@ -53,6 +58,7 @@ class _Window:
 
     def __init__(self):
         self.n = 0
+        self.n_timed = 0      # panoramas in dt (each window's first one excluded)
         self.dt = 0.0
         self.split: dict = {}
         self.ev_l = 0.0
@@ -61,9 +67,14 @@ class _Window:
 
     def run(self, net, steps):
         net.reset_timings()
-        t = time.perf_counter()
-        net.run(steps, on_step=self._count)   # (run, not step: prefetching needs the horizon)
-        self.dt += time.perf_counter() - t
+        ends = []
+
+        def on_step(net):
+            self._count(net)
+            ends.append(time.perf_counter())
+        net.run(steps, on_step=on_step)       # (run, not step: prefetching needs the horizon)
+        self.dt += ends[-1] - ends[0]         # the steady state: from the end of the first panorama
+        self.n_timed += steps - 1
         self.n += steps
         for k, v in net.timings().items():
             if "total_s" in v:
@@ -94,9 +105,9 @@ def network_run(panoramas: int, period: int, network: str = "cxt_lp", prefix: st
     for tag, w in (("start", start), ("end", end)):
         ms = w.ms()
         cam = ms.get("camera", 0.0)
-        out[f"{prefix}_pano_per_s_{tag}"] = w.n / w.dt
+        out[f"{prefix}_pano_per_s_{tag}"] = w.n_timed / w.dt
         if not prefetch:   # (with prefetch the camera runs on the other thread: nothing to subtract)
-            out[f"{prefix}_model_pano_per_s_{tag}"] = w.n / max(w.dt - 1e-3 * cam * w.n, 1e-9)
+            out[f"{prefix}_model_pano_per_s_{tag}"] = w.n_timed / max(w.dt - 1e-3 * cam * w.n_timed, 1e-9)
         out[f"{prefix}_landmarks_evaluated_per_pano_{tag}"] = w.ev_l / w.n
         out[f"{prefix}_gists_evaluated_per_pano_{tag}"] = w.ev_g / w.n
         out[f"{prefix}_places_evaluated_per_pano_{tag}"] = w.ev_p / w.n
