@@ -36,12 +36,12 @@ linear in the columns and connections learned):
   PEXT instruction is microcoded on this Zen 1 CPU, 3× slower than the table);
   line 0 is read for all the group's columns from their contiguous rows,
   later lines for the survivors; survivors are counted to the end. Random 25 %-dense columns are
-  dropped after 1–2 lines (~80 B read per column, ~30 ns per column on this
-  box, compute-bound) instead of 128 words (1 KiB, ~90 ns, memory-bound):
-  at 250,000 columns (5,000 random frames of tools/bench_mcn.py): 8.0 ms of CPU
-  time against 24.1 ms for the bitsets (12.0 vs 42.4 ms wall in one loaded
-  bench run), identical candidates; 2 threads (``threads``) only pay on an
-  idle machine. ``layout='bitset'`` keeps the
+  dropped after 1–2 lines (1.38 line reads, ~88 B per column; ~28 ns per column
+  on this box, of which the software PEXT ~9 and the group's |U_g ∩ I| ~1.3)
+  instead of 128 words (1 KiB, ~90 ns, memory-bound): at 250,000 columns (5,000
+  random frames of tools/bench_mcn.py, idle machine) 7.0 ms against 22.1 ms for
+  the bitsets, 4.2 ms on 2 threads (``threads``), identical candidates.
+  ``layout='bitset'`` keeps the
   previous storage (``ff_bits``, one packed input-space row per column; popcount
   of AND-ed words) for comparison. An inverted index (for each input bit, the
   columns connected to it) was 6× slower than the bitsets: with 25 %-dense
