@@ -27,6 +27,7 @@ import numpy as np
 from neurosim import BuildError, Group, Input, Param, Port, register_group
 
 from ..vision.focus import DogMaximaWork, gaussian_window
+from ..vision.gist import _GABOR
 from . import context_kernels as CK
 
 _DESCRIPTORS = ("none", "proflum", "profcol", "profgab", "allprof")
@@ -44,13 +45,8 @@ def _wrap_angle(d):
 
 
 # ============================================================================ front end
-_GABOR_PARAMS = {
-    "sigma": Param(16.0, float, low=0, open_low=True, unit="px", doc="σ_g of the Gabor (Tab. II)"),
-    "gamma": Param(0.7, float, low=0, open_low=True, doc="γ of the Gabor (Tab. II)"),
-    "wavelength": Param(32.0, float, low=0, open_low=True, unit="px", doc="λ of the Gabor (Tab. II)"),
-    "psi": Param(0.0, float, unit="rad", doc="ψ of the Gabor (Tab. II)"),
-    "n_orientations": Param(4, int, low=1, doc="Gabor orientations kπ/n (the paper: 4)"),
-}
+# the Gabor bank of profgab, as vision.gist_profiles declares it (Tab. II)
+_GABOR_PARAMS = {k: _GABOR[k] for k in ("sigma", "gamma", "wavelength", "psi", "n_orientations")}
 
 
 class _ViewDescriptors:
