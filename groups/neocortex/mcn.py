@@ -160,21 +160,27 @@ def _pext64(v, u, lut):
     return r
 
 
+_U1 = np.uint64(1)
+_U6 = np.uint64(6)
+_U8 = np.uint64(8)
+_U63 = np.uint64(63)
+
+
 @njit(nogil=True, cache=True, inline="always")
-def _compress_to(g_bits, g, words, lut, wc, pos, stop, qb):
-    """Append U_g ∩ I in U-relative bits (PEXT of words[wc…] by g_bits[g, wc…])
-    to the bit buffer qb from bit pos, until pos ≥ stop or the words end;
-    returns (wc, pos). qb must be zero beyond pos."""
-    nw = words.shape[0]
+def _compress_to(gb, gbase, nw, words, lut, wc, pos, stop, qb):
+    """Append U_g ∩ I in U-relative bits (PEXT of words[wc…] by the union's
+    words gb[gbase + wc…]) to the bit buffer qb from bit pos, until pos ≥ stop
+    or the words end; returns (wc, pos). qb must be zero beyond pos. All
+    indices are uint64 (numba adds a wrap-around test to every signed index)."""
     while pos < stop and wc < nw:
-        uw = g_bits[g, wc]
+        uw = gb[gbase + wc]
         r = _pext64(words[wc], uw, lut)
-        sh = pos & 63
-        k = pos >> 6
-        qb[k] |= r << np.uint64(sh)
-        qb[k + 1] |= (r >> np.uint64(1)) >> np.uint64(63 - sh)    # the high part (r >> 64 is undefined)
-        pos += np.int64(_ctpop(uw))
-        wc += 1
+        sh = pos & _U63
+        k = pos >> _U6
+        qb[k] |= r << sh
+        qb[k + _U1] |= (r >> _U1) >> (_U63 - sh)    # the high part (r >> 64 is undefined)
+        pos += _ctpop(uw)
+        wc += _U1
     return wc, pos
 
 
@@ -248,13 +254,15 @@ def new_columns_grouped(g_bits, g_start, g_off, g_lines, n_groups, ff_rel, n_lin
 
 
 @njit(nogil=True, cache=True, inline="always")
-def _line_hits(ff, row, q0, q1, q2, q3, q4, q5, q6, q7):
-    """|mask row ∩ line|: the 8 words of one mask line against one line of the
-    compressed U ∩ I (in locals: loads from the buffer could alias the stores of
-    the column loop and would be repeated for every column)."""
-    return np.int64(_ctpop(ff[row, 0] & q0) + _ctpop(ff[row, 1] & q1) + _ctpop(ff[row, 2] & q2)
-                    + _ctpop(ff[row, 3] & q3) + _ctpop(ff[row, 4] & q4) + _ctpop(ff[row, 5] & q5)
-                    + _ctpop(ff[row, 6] & q6) + _ctpop(ff[row, 7] & q7))
+def _line_hits(ff, b, q0, q1, q2, q3, q4, q5, q6, q7):
+    """|mask line ∩ line of U ∩ I|: the 8 words ff[b … b+7] (b uint64) of one
+    mask line against one line of the compressed U ∩ I (in locals: loads from
+    the buffer could alias the stores of the column loop and would be repeated
+    for every column)."""
+    return np.int64(_ctpop(ff[b] & q0) + _ctpop(ff[b + _U1] & q1) + _ctpop(ff[b + np.uint64(2)] & q2)
+                    + _ctpop(ff[b + np.uint64(3)] & q3) + _ctpop(ff[b + np.uint64(4)] & q4)
+                    + _ctpop(ff[b + np.uint64(5)] & q5) + _ctpop(ff[b + np.uint64(6)] & q6)
+                    + _ctpop(ff[b + np.uint64(7)] & q7))
 
 
 @njit(nogil=True, cache=True)
@@ -269,11 +277,15 @@ def overlap_grouped(g_bits, g_start, g_off, g_lines, g0, g1, ff_rel, ff_count, f
     Line 0 is read for every column of the group straight from its contiguous
     rows; later lines only for the survivors. Random columns are dropped after
     one or two lines."""
-    nw = words.shape[0]
+    nw = np.uint64(words.shape[0])
+    gb = g_bits.reshape(-1)                   # flat, indexed by uint64 (no wrap-around tests)
+    ff = ff_rel.reshape(-1)
     for g in range(g0, g1):
-        qn = 0
+        gbase = np.uint64(g) * nw
+        qu = np.uint64(0)
         for w in range(nw):
-            qn += np.int64(_ctpop(g_bits[g, w] & words[w]))
+            qu += _ctpop(gb[gbase + w] & words[w])
+        qn = np.int64(qu)
         j0 = g_start[g]
         j1 = g_start[g + 1]
         t_min = qn + 1
@@ -281,37 +293,39 @@ def overlap_grouped(g_bits, g_start, g_off, g_lines, g0, g1, ff_rel, ff_count, f
             t_min = min(t_min, ff_thr[j])
         if t_min > qn:                         # no column of the group can reach θ
             continue
-        n_g = j1 - j0
-        off = g_off[g] - j0
-        for i in range(8 * g_lines[g] + 2):   # the words this group can touch
+        n_g = np.uint64(j1 - j0)
+        nl = np.uint64(g_lines[g])
+        for i in range(_U8 * nl + np.uint64(2)):   # the words this group can touch
             qb[i] = np.uint64(0)
-        wc, pos = _compress_to(g_bits, g, words, lut, 0, 0, 512, qb)
+        wc, pos = _compress_to(gb, gbase, nw, words, lut, np.uint64(0), np.uint64(0), np.uint64(512), qb)
         q0, q1, q2, q3, q4, q5, q6, q7 = qb[0], qb[1], qb[2], qb[3], qb[4], qb[5], qb[6], qb[7]
         run = np.int64(_ctpop(q0) + _ctpop(q1) + _ctpop(q2) + _ctpop(q3) + _ctpop(q4) + _ctpop(q5)
                        + _ctpop(q6) + _ctpop(q7))
         ns = 0
+        b = np.uint64(g_off[g]) * _U8
         for j in range(j0, j1):                # line 0, every column (its rows are contiguous)
             lk = qn - ff_thr[j]
-            h = _line_hits(ff_rel, off + j, q0, q1, q2, q3, q4, q5, q6, q7)
+            h = _line_hits(ff, b, q0, q1, q2, q3, q4, q5, q6, q7)
+            b += _U8
             surv[ns] = j
             hits[ns] = h
             lim[ns] = lk
             ns += 1 if (lk >= 0 and run - h <= lk) else 0
-        for ln in range(1, g_lines[g]):
+        for ln in range(_U1, nl):
             if ns == 0:
                 break
-            wc, pos = _compress_to(g_bits, g, words, lut, wc, pos, 512 * (ln + 1), qb)
-            b = 8 * ln
-            q0, q1, q2, q3 = qb[b], qb[b + 1], qb[b + 2], qb[b + 3]
-            q4, q5, q6, q7 = qb[b + 4], qb[b + 5], qb[b + 6], qb[b + 7]
+            wc, pos = _compress_to(gb, gbase, nw, words, lut, wc, pos, np.uint64(512) * (ln + _U1), qb)
+            bq = _U8 * ln
+            q0, q1, q2, q3 = qb[bq], qb[bq + _U1], qb[bq + np.uint64(2)], qb[bq + np.uint64(3)]
+            q4, q5, q6, q7 = qb[bq + np.uint64(4)], qb[bq + np.uint64(5)], qb[bq + np.uint64(6)], qb[bq + np.uint64(7)]
             run += np.int64(_ctpop(q0) + _ctpop(q1) + _ctpop(q2) + _ctpop(q3) + _ctpop(q4) + _ctpop(q5)
                             + _ctpop(q6) + _ctpop(q7))
-            row0 = off + ln * n_g
+            row0 = (np.uint64(g_off[g]) + ln * n_g - np.uint64(j0)) * _U8   # line ln of column j: row0 + 8j
             k2 = 0
             for k in range(ns):
                 j = surv[k]
                 lk = lim[k]
-                h = hits[k] + _line_hits(ff_rel, row0 + j, q0, q1, q2, q3, q4, q5, q6, q7)
+                h = hits[k] + _line_hits(ff, row0 + np.uint64(j) * _U8, q0, q1, q2, q3, q4, q5, q6, q7)
                 surv[k2] = j
                 hits[k2] = h
                 lim[k2] = lk
