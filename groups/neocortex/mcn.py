@@ -36,11 +36,16 @@ linear in the columns and connections learned):
   PEXT instruction is microcoded on this Zen 1 CPU, 3× slower than the table);
   line 0 is read for all the group's columns from their contiguous rows,
   later lines for the survivors; survivors are counted to the end. Random 25 %-dense columns are
-  dropped after 1–2 lines (1.38 line reads, ~88 B per column; ~28 ns per column
-  on this box, of which the software PEXT ~9 and the group's |U_g ∩ I| ~1.3)
+  dropped after 1–2 lines (1.38 line reads, ~88 B per column; ~26 ns per column
+  on this box, of which the software PEXT ~10 and the group's |U_g ∩ I| ~1.3)
   instead of 128 words (1 KiB, ~90 ns, memory-bound): at 250,000 columns (5,000
-  random frames of tools/bench_mcn.py, idle machine) 7.0 ms against 22.1 ms for
-  the bitsets, 4.2 ms on 2 threads (``threads``), identical candidates.
+  random frames of tools/bench_mcn.py, idle machine) 6.5 ms against 22.2 ms for
+  the bitsets, 3.6 ms on 2 threads (``threads``), identical candidates. The
+  kernels index with uint64 (flat views of the 2-D arrays): numba tests every
+  signed index for wrap-around, which cost 10 % here. The software PEXT is
+  bound by its ALU work (~70 operations a word): keeping the partial word in a
+  register instead of read-modify-writes of qb, or extracting the table
+  indices through byte views of a scratch word, measured 0.94–0.95×.
   ``layout='bitset'`` keeps the
   previous storage (``ff_bits``, one packed input-space row per column; popcount
   of AND-ed words) for comparison. An inverted index (for each input bit, the
