@@ -193,7 +193,7 @@ def render_kernel(px, py, hc, theta0, dalpha, dphi, tan_rows, bg_i, bg_d, sky_ro
     col_dx = np.empty(W)
     col_dy = np.empty(W)
     col_b = np.empty(W, np.int64)            # skyline bin of each column
-    col_idx = np.empty(W, np.int64)
+    col_idx = np.empty(W, np.uint64)         # texel indices (uint64: numba tests signed ones for wrap-around)
     amb, lx, ly, foginv = env[E_AMB], env[E_LX], env[E_LY], env[E_FOGINV]
     nbins = skyline_tan.shape[0]
     has_skyline = skyline_tan[0] > -0.5
@@ -224,7 +224,7 @@ def render_kernel(px, py, hc, theta0, dalpha, dphi, tan_rows, bg_i, bg_d, sky_ro
             for j in range(W):          # the texel indices first: a loop without branches
                 iu = int(math.floor((px + t * col_dx[j]) * ku)) & mu
                 iv = int(math.floor((py + t * col_dy[j]) * kv)) & mv
-                col_idx[j] = off + iu * th + iv
+                col_idx[j] = np.uint64(off + iu * th + iv)
             for j in range(W):
                 idx = col_idx[j]
                 if C == 1:
@@ -403,7 +403,7 @@ def render_kernel(px, py, hc, theta0, dalpha, dphi, tan_rows, bg_i, bg_d, sky_ro
                     iv = 0 if iv < 0 else (th - 1 if iv > th - 1 else iv)
                 else:
                     iv &= th - 1
-                idx = base + iv
+                idx = np.uint64(base + iv)
                 if C == 1:          # one or three channels, written without an inner loop
                     out[r, j, 0] = atlas[idx, 0] * g + fog_col[0] * f
                 else:
