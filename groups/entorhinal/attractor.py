@@ -319,16 +319,17 @@ def move_scatter(act, idx, n_act, nx, ny, nt, dxs, dys, dl, buf, mark, touched, 
     """Move the active cells (idx[:n_act], values act[idx]) into ``buf`` with a
     trilinear split of the fractional shift; act is zeroed where read. Returns
     the new count of touched cells (listed in ``touched``, flagged in ``mark``)."""
+    unx, uny, unt = np.uint64(nx), np.uint64(ny), np.uint64(nt)
     for k in range(n_act):
-        c = idx[k]
+        c = np.uint64(idx[k])             # uint64 cells: numba tests every signed index for wrap-around
         v = act[c]
         act[c] = 0.0
         if v == 0.0:
             continue
-        l = c % nt
-        ij = c // nt
-        j = ij % ny
-        i = ij // ny
+        l = c % unt
+        ij = c // unt
+        j = ij % uny
+        i = ij // uny
         fx = i + dxs[l]
         fy = j + dys[l]
         fl = l + dl
@@ -338,25 +339,25 @@ def move_scatter(act, idx, n_act, nx, ny, nt, dxs, dys, dl, buf, mark, touched, 
         wx = fx - x0
         wy = fy - y0
         wl = fl - l0
-        ix0 = int(x0) % nx
-        iy0 = int(y0) % ny
-        il0 = int(l0) % nt
+        ix0 = np.uint64(int(x0) % nx)     # the target cells in uint64 (see above)
+        iy0 = np.uint64(int(y0) % ny)
+        il0 = np.uint64(int(l0) % nt)
         for a in range(2):
             w_a = (1.0 - wx) if a == 0 else wx
             if w_a == 0.0:
                 continue
-            ci = (ix0 + a) % nx
+            ci = (ix0 + np.uint64(a)) % unx
             for b in range(2):
                 w_b = (1.0 - wy) if b == 0 else wy
                 if w_b == 0.0:
                     continue
-                cj = (iy0 + b) % ny
+                cj = (iy0 + np.uint64(b)) % uny
                 for g in range(2):
                     w_g = (1.0 - wl) if g == 0 else wl
                     if w_g == 0.0:
                         continue
-                    cl = (il0 + g) % nt
-                    cc = (ci * ny + cj) * nt + cl
+                    cl = (il0 + np.uint64(g)) % unt
+                    cc = (ci * uny + cj) * unt + cl
                     n_touched = _touch(cc, mark, touched, n_touched)
                     buf[cc] += v * (w_a * w_b * w_g)
     return n_touched

@@ -27,7 +27,9 @@ def block_mean_kernel(img, kappa, out):
         for i in range(u * kappa, u * kappa + kappa):
             row = img[i]
             for v in range(wk):
-                for j in range(v * kappa, v * kappa + kappa):
+                j0 = np.uint64(v * kappa)    # uint64 columns: numba tests every signed index for wrap-around
+                for t in range(kappa):
+                    j = j0 + np.uint64(t)
                     for c in range(nc):
                         out[u, v, c] += row[j, c]
         for v in range(wk):
@@ -141,8 +143,9 @@ def dog_decimated_kernel(img, gs, gh, out, half, half_v, lhalf, acc, row, pad, c
         _blur_col(half, u, gh, half_v[u])
         _blur_row_wrap(half_v[u], gh, pad[:w2 + gh.shape[0]], row[:w2])
         lu = lhalf[u]                    # upsampled along the columns once per half-resolution row
-        for j in range(w):
-            lu[j] = row[c0[j]] + fx[j] * (row[c1[j]] - row[c0[j]])
+        for j in range(w):               # uint64 columns: numba tests every signed index for wrap-around
+            a0 = row[np.uint64(c0[j])]
+            lu[j] = a0 + fx[j] * (row[np.uint64(c1[j])] - a0)
     for i in range(h):
         if i < i0 or i >= i1:
             o = out[i]
@@ -707,8 +710,10 @@ def category_kernel(ptr, pat_j, pat_w, m, rho, cells, n_cells, scratch, out):
         if w <= 0:
             out[i] = 0.0
             continue
+        s0 = np.uint64(s)                  # uint64 gather: numba tests every signed index for wrap-around
         for r in range(w):
-            scratch[r] = abs(pat_w[s + r] - m[pat_j[s + r]])
+            q = s0 + np.uint64(r)
+            scratch[r] = abs(pat_w[q] - m[np.uint64(pat_j[q])])
         kk = int(math.ceil(w * rho - 1e-9))
         if kk < 1:
             kk = 1

@@ -156,10 +156,10 @@ def block_sums_kernel(x, start, stop, fine_of, coarse_of, fine, coarse):
             fine[k, b] = 0.0
         for c in range(nc):
             coarse[k, c] = 0.0
-        for j in range(m):
-            fine[k, fine_of[j]] += x[k, j]
+        for j in range(m):                   # uint64 block indices: numba tests every signed index for wrap-around
+            fine[k, np.uint64(fine_of[j])] += x[k, j]
         for b in range(nf):
-            coarse[k, coarse_of[b]] += fine[k, b]
+            coarse[k, np.uint64(coarse_of[b])] += fine[k, b]
 
 
 @njit(nogil=True, cache=True)
@@ -432,14 +432,15 @@ def topk_mean_kernel(indptr, indices, m, active, rho_l, scratch, out):
         kk = int(math.ceil(w * rho_l - 1e-9))
         if kk < 1:
             kk = 1
+        s0 = np.uint64(s)                    # uint64 gather: numba tests every signed index for wrap-around
         if kk >= w:
             acc = 0.0
-            for r in range(s, e):
-                acc += m[indices[r]]
+            for r in range(w):
+                acc += m[np.uint64(indices[s0 + np.uint64(r)])]
             out[k] = acc / w
             continue
         for r in range(w):
-            scratch[r] = m[indices[s + r]]
+            scratch[r] = m[np.uint64(indices[s0 + np.uint64(r)])]
         part = np.sort(scratch[:w])
         acc = 0.0
         for r in range(w - kk, w):

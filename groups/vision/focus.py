@@ -390,7 +390,9 @@ def local_maxima_kernel(dog, threshold, border, wrap, halo, m3, mask, cand_y, ca
 @njit(nogil=True, cache=True, error_model="numpy")
 def _before(a, b, v):
     """Candidate a comes before b in saliency order (ties: raster order)."""
-    return v[a] > v[b] or (v[a] == v[b] and a < b)
+    va = v[np.uint64(a)]              # uint64: numba tests every signed index for wrap-around
+    vb = v[np.uint64(b)]
+    return va > vb or (va == vb and a < b)
 
 
 @njit(nogil=True, cache=True, error_model="numpy")

@@ -106,8 +106,9 @@ def column_profile_kernel(chan, kappa, mode, out):
         row = chan[i]
         for v in range(n):
             s = np.float32(0.0)
-            for c in range(kappa * v, kappa * v + kappa):
-                s += row[c]
+            c0 = np.uint64(kappa * v)        # uint64 columns: numba tests every signed index for wrap-around
+            for t in range(kappa):
+                s += row[c0 + np.uint64(t)]
             out[v] += s
     scale = np.float32(1.0 / (h * kappa))
     for v in range(n):

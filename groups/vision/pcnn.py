@@ -66,7 +66,7 @@ def pcnn_time_matrix_kernel(S, f, w, g, q, eps, h0, n_max, T, U, H, Y, L, idx):
         # (spikes are sparse, so this costs 9 adds per spike, not 9 per pixel)
         for k in range(n_prev):
             p = idx[k]
-            ci = p // ww
+            ci = np.int64(np.uint64(p) // np.uint64(ww))   # p ≥ 0: unsigned division, no floor fix-up
             cj = p - ci * ww
             for di in range(-1, 2):
                 ii = ci + di
@@ -77,7 +77,7 @@ def pcnn_time_matrix_kernel(S, f, w, g, q, eps, h0, n_max, T, U, H, Y, L, idx):
                     if jj < 0 or jj >= ww:
                         continue
                     # the neighbour (ii, jj) sees the firing neuron at offset (-di, -dj)
-                    l_[ii * ww + jj] += w[(1 - di) * 3 + (1 - dj)]
+                    l_[np.uint64(ii * ww + jj)] += w[np.uint64((1 - di) * 3 + (1 - dj))]   # uint64: numba tests signed indices for wrap-around
         for p in range(n_pix):
             s = s_[p]
             u = f_[p] * u_[p] + s * l_[p] + s          # eq. 3
