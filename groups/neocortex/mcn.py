@@ -719,7 +719,10 @@ class MinicolumnNetwork:
                                   self._score)
         if self.n_groups == 0:
             return 0
-        chunks = min(self.threads, self.n_groups)
+        # 4 chunks per thread: the groups' costs differ (a lap's groups resemble the
+        # current frame, another's do not), and halves by group index left one
+        # thread idle (2 threads at 5,000 frames: 3.8 → 3.5 ms random, 3.3 → 2.8 ms Nordland)
+        chunks = min(self.threads if self.threads == 1 else 4 * self.threads, self.n_groups)
         if self._scratch is None or self._scratch[0].shape[0] < chunks or self._scratch[1].shape[1] < self._gmax:
             self._scratch = (np.zeros((chunks, 8 * ((self.n_input + 511) // 512) + 2), np.uint64), np.zeros((chunks, self._gmax), np.int64),
                              np.zeros((chunks, self._gmax), np.int64), np.zeros((chunks, self._gmax), np.int64))
