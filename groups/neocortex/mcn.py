@@ -39,8 +39,8 @@ linear in the columns and connections learned):
   dropped after 1–2 lines (1.38 line reads, ~88 B per column; ~26 ns per column
   on this box, of which the software PEXT ~10 and the group's |U_g ∩ I| ~1.3)
   instead of 128 words (1 KiB, ~90 ns, memory-bound): at 250,000 columns (5,000
-  random frames of tools/bench_mcn.py, idle machine) 6.5 ms against 22.2 ms for
-  the bitsets, 3.6 ms on 2 threads (``threads``), identical candidates. The
+  random frames of tools/bench_mcn.py, idle machine) 6.3 ms against 22.0 ms for
+  the bitsets, 3.5 ms on 2 threads (``threads``), identical candidates. The
   kernels index with uint64 (flat views of the 2-D arrays): numba tests every
   signed index for wrap-around, which cost 10 % here. The software PEXT is
   bound by its ALU work (~70 operations a word): keeping the partial word in a
