@@ -19,6 +19,15 @@ from .spec import NetworkSpec
 _KIND = {"float": "f", "bool": "b", "int": "iu", "number": "fiub"}
 
 
+def _without_own_name(text: str, name: str, type_name: str) -> str:
+    """A group's own error text without its leading "group 'name' (type): " or
+    "group 'name': " (the location prefix names the group already)."""
+    for lead in (f"group '{name}' ({type_name}): ", f"group '{name}': "):
+        if text.startswith(lead):
+            return text[len(lead):]
+    return text
+
+
 def group_rng(seed: int, name: str) -> np.random.Generator:
     """The generator of one group: keyed by its name, so adding a group does not
     perturb the others."""
@@ -85,7 +94,7 @@ class Network:
             try:
                 out = g.setup(infos)
             except NeurosimError as e:
-                raise type(e)(f"{gs.mark} groups.{name} ({gs.type}): {e}") from None
+                raise type(e)(f"{gs.mark} groups.{name} ({gs.type}): {_without_own_name(str(e), name, gs.type)}") from None
             except Exception as e:
                 raise BuildError(f"{gs.mark} groups.{name} ({gs.type}): setup failed: "
                                  f"{type(e).__name__}: {e}") from e

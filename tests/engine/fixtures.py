@@ -103,6 +103,22 @@ class BoolSource(Group):
         pass
 
 
+@register_group("test.refuses")
+class Refuses(Group):
+    """setup() refuses its parameter, naming itself the way group types do."""
+
+    params = {"n": Param(3, int, doc="must be even")}
+
+    def setup(self, inputs):
+        from neurosim import BuildError
+        if self.p.n % 2:
+            raise BuildError(f"group '{self.name}' (test.refuses): n ({self.p.n}) must be even")
+        return {"out": Port(self.shape)}
+
+    def step(self):
+        pass
+
+
 @register_group("test.needs_float")
 class NeedsFloat(Group):
     """Accepts float input only, 1-D."""

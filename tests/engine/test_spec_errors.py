@@ -189,6 +189,17 @@ def test_dtype_mismatch(tmp_path):
                    f"the source output is bool")
 
 
+def test_setup_error_names_the_group_once(tmp_path):
+    """The location prefix names the group; its own leading "group 'r' (type): " is dropped."""
+    text = """
+    network: t
+    groups:
+      r: {type: test.refuses}
+    """
+    msg, p = err(tmp_path, text, BuildError)
+    assert msg == f"{p}:3 groups.r (test.refuses): n (3) must be even"
+
+
 def test_placement_errors(tmp_path):
     msg, p = err(tmp_path, BASE + "placement:\n  robot: [points]\n  brain: [protos, points]\n")
     assert msg == (f"{p}:9 placement.brain[1]: group 'points' is already placed on node 'robot' "
