@@ -57,7 +57,7 @@ class Minicolumns(Group):
                         doc="feed-forward storage: masks over each creation group's union with the pruned "
                             "overlap, or one input-space bitset per column (same results)"),
         "threads": Param(1, int, low=1, doc="threads of the grouped overlap (numba prange; same results; "
-                                                     "2 threads: 1.7× at 5,000 frames)"),
+                                            "2 threads: 1.7× at 5,000 frames)"),
         "learn": Param(True, bool, runtime=True, doc="create columns and connections (false: inference only)"),
     }
     roles = {

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from neurosim import EndOfData, Group, Input, Param, Port, register_group
+from neurosim import BuildError, EndOfData, Group, Input, Param, Port, register_group
 
 
 @register_group("test.copy")
@@ -110,7 +110,6 @@ class Refuses(Group):
     params = {"n": Param(3, int, doc="must be even")}
 
     def setup(self, inputs):
-        from neurosim import BuildError
         if self.p.n % 2:
             raise BuildError(f"group '{self.name}' (test.refuses): n ({self.p.n}) must be even")
         return {"out": Port(self.shape)}
