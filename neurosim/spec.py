@@ -236,22 +236,52 @@ def _deep_merge(a: dict, b: dict) -> YDict:
     return out
 
 
+# Where --set may create a mapping the file leaves out: the positions where the
+# format has a mapping of free keys ("*" any name, "#" any list index). A named
+# entry (groups.NAME, scales.NAME) is never created, so a misspelt name fails.
+_CREATABLE = (("params",), ("groups", "*", "params"),
+              ("links", "#", "weights"), ("links", "#", "learning"))
+
+
+def _fits(pattern: tuple[str, ...], parts: list[str]) -> bool:
+    return len(pattern) == len(parts) and all(
+        p == "*" or (p == "#" and k.isdigit()) or p == k for p, k in zip(pattern, parts))
+
+
+def _creatable(parts: list[str]) -> bool:
+    return any(_fits(p, parts) for p in _CREATABLE)
+
+
+def _creatable_names(parent: list[str]) -> list[str]:
+    """The fields --set may create under ``parent`` (for the did-you-mean of a misspelt one)."""
+    return [p[-1] for p in _CREATABLE if p[-1] not in "*#" and _fits(p[:-1], parent)]
+
+
 def _apply_path_overrides(doc: YDict, overrides: dict[str, Any]) -> None:
     for dotted, value in overrides.items():
         parts = dotted.split(".")
         node = doc
-        for i, part in enumerate(parts[:-1]):
-            if isinstance(node, list) and part.isdigit() and int(part) < len(node):
-                node = node[int(part)]
-                continue
-            if not isinstance(node, dict) or part not in node:
-                keys = list(node) if isinstance(node, dict) else []
-                raise SpecError(f"--set {dotted}: no field '{'.'.join(parts[:i + 1])}' in the network"
-                                f"{did_you_mean(part, keys)}")
-            node = node[part]
+        for i in range(len(parts) - 1):
+            node = _override_step(node, parts, i, dotted)
         if not isinstance(node, dict):
             raise SpecError(f"--set {dotted}: '{'.'.join(parts[:-1])}' is not a mapping")
-        node[parts[-1]] = value
+        node[parts[-1]] = value  # a new key is checked by the validation like a written one
+
+
+def _override_step(node, parts: list[str], i: int, dotted: str):
+    """The child ``parts[i]`` of ``node``, created if the format has a mapping there."""
+    part = parts[i]
+    if isinstance(node, list) and part.isdigit() and int(part) < len(node):
+        return node[int(part)]
+    if isinstance(node, dict) and node.get(part) is None and _creatable(parts[:i + 1]):
+        # placed at its parent's line, so a later error on a key in it still names file:line
+        node[part] = YDict(mark=node.mark_of(part) if isinstance(node, YDict) else None)
+        return node[part]
+    if not isinstance(node, dict) or part not in node:
+        keys = list(node) + _creatable_names(parts[:i]) if isinstance(node, dict) else []
+        raise SpecError(f"--set {dotted}: no field '{'.'.join(parts[:i + 1])}' in the network"
+                        f"{did_you_mean(part, keys)}")
+    return node[part]
 
 
 # --------------------------------------------------------------------- validation
