@@ -474,16 +474,22 @@ class _Signatures(Group):
         self._flag = np.zeros(cap, np.bool_)
         self._touched = np.zeros(cap, np.int64)
         self._n_touched = 0
+        self._reset_all = False
         self._sigma = math.radians(self.p.sigma_azim)
 
     def _reset_ww(self):
+        if self._reset_all:
+            # after a restore the rows touched by the last panorama are not known
+            # (they are not state): clear the whole map once
+            self._ww[...] = 0.0
+            self._flag[:] = False
+            self._n_touched = 0
+            self._reset_all = False
         self._n_touched = CK.ww_reset_kernel(self._ww, self._touched, self._flag, self._n_touched)
 
     def set_state(self, state):
         super().set_state(state)
-        self._flag[:] = False
-        self._n_touched = 0
-        self._ww[...] = 0.0
+        self._reset_all = True
 
 
 @register_group("place.cxt_gist")
