@@ -108,6 +108,11 @@ class Group:
     default_size: ClassVar[int | tuple[int, ...] | None] = None
     #: Names of attributes that make up the group's state (saved in checkpoints).
     state: ClassVar[tuple[str, ...]] = ()
+    #: State arrays of variable length: a memory that grows over a capacity (or a
+    #: list of what was set), whose first axis is its used count. Checkpoints store
+    #: the used part; restoring resizes before it sets (the group's ``set_state``),
+    #: so the engine checks only their dtype and trailing axes against the network.
+    growing: ClassVar[tuple[str, ...]] = ()
     #: Version of the state's meaning: raise it when the same arrays come to mean
     #: something else, so that checkpoints of the old meaning are refused by name
     #: instead of being loaded silently.
@@ -254,6 +259,11 @@ class Group:
         if self.recruits:
             d["active"] = np.asarray(self.active, np.int64)
         return d
+
+    def state_array(self, name: str) -> np.ndarray:
+        """The current value of state array ``name`` (its used part for a growing
+        one), without a copy: for recording and watching learned memory."""
+        return np.asarray(getattr(self, name))
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
         """Load what :meth:`get_state` returned; arrays are copied in place so that

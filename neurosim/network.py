@@ -325,7 +325,7 @@ class Network:
             for k, v in current.items():
                 if k not in arrays:
                     problems.append(f"missing array '{k}'")
-                elif np.shape(arrays[k]) != np.shape(v) or np.asarray(arrays[k]).dtype != np.asarray(v).dtype:
+                elif not _fits(arrays[k], v, self._grows(k)):
                     problems.append(f"'{k}' is {np.asarray(arrays[k]).dtype}{list(np.shape(arrays[k]))} in "
                                     f"the checkpoint, {np.asarray(v).dtype}{list(np.shape(v))} in the network")
             for k in arrays:
@@ -350,6 +350,21 @@ class Network:
         self.step_count = int(meta["step"])
         if self.prefetcher is not None:
             self.prefetcher.refresh()
+
+
+    def _grows(self, key: str) -> bool:
+        """Whether checkpoint array ``key`` is a group's growing state (any length)."""
+        kind, name, rest = (key.split("/", 2) + ["", ""])[:3]
+        return kind == "group" and name in self.groups and rest in type(self.groups[name]).growing
+
+
+def _fits(saved, current, grows: bool) -> bool:
+    """A checkpoint array fits the network's: same dtype, and the same shape (only
+    the trailing axes for a growing array, whose length is its used count)."""
+    saved, current = np.asarray(saved), np.asarray(current)
+    if saved.dtype != current.dtype or saved.ndim != current.ndim:
+        return False
+    return saved.shape[1:] == current.shape[1:] if grows and saved.ndim else saved.shape == current.shape
 
 
 def _setup_order(spec: NetworkSpec) -> list[str]:

@@ -71,6 +71,7 @@ class GridCells(Group):
     }
     default_size = (100, 100, 18)
     state = ("act", "idx", "n_act", "code_prev", "out_prev")
+    growing = ("idx", "code_prev", "out_prev")   # the active cells, and the cells set in the outputs
 
     def setup(self, inputs):
         if self.shape is None or len(self.shape) != 3:
@@ -109,6 +110,9 @@ class GridCells(Group):
     def n_act(self):
         return self.net.n_act
 
+    def state_array(self, name):
+        return self.net.idx[:self.net.n_act] if name == "idx" else super().state_array(name)
+
     def get_state(self):
         n = self.net.n_act
         return {"act": self.net.act.copy(), "idx": self.net.idx[:n].copy(), "n_act": np.asarray(n, np.int64),
@@ -120,6 +124,9 @@ class GridCells(Group):
                              f"the network {self.net.act.size}")
         np.copyto(self.net.act, state["act"])
         n = int(state["n_act"])
+        if not 0 <= n <= self.net.idx.size or state["idx"].shape != (n,):
+            raise BuildError(f"group '{self.name}': checkpoint lists {state['idx'].size} active cells "
+                             f"for a count of {n} (of {self.net.idx.size} cells)")
         self.net.idx[:n] = state["idx"]
         self.net.n_act = n
         self.code_prev = np.asarray(state["code_prev"], np.int64).copy()

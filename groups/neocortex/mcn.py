@@ -847,22 +847,31 @@ class MinicolumnNetwork:
                  "ps_next_fwd", "ps_next_rev", "ps_head_fwd", "ps_head_rev", "ps_deg")
         return int(sum(getattr(self, k).nbytes for k in names))
 
-    def get_state(self) -> dict:
-        """The learned state, trimmed to what is in use."""
+    #: The arrays allocated with a capacity (grown by doubling): their used part is the state.
+    GROWING = ("ff_bits", "ff_count", "ff_thr", "g_bits", "g_start", "g_off", "g_lines", "ff_rel",
+               "plc_head", "out_deg", "ps_head_rev", "ps_deg", "plc_next", "plc_dst", "ps_src", "ps_dst",
+               "ps_t", "ps_next_fwd", "ps_next_rev", "prev_win", "prev_act")
+
+    def used(self) -> dict[str, int]:
+        """The used length of each growing array."""
         cc = self.n_cols * self.n_cells
         cl, cs = (cc, 1) if self.prediction != "sensory" else (1, cc)
         nb = self.n_cols if self.layout == "bitset" else 1
-        lim = {"ff_bits": nb, "ff_count": self.n_cols, "ff_thr": self.n_cols, "g_bits": self.n_groups,
-               "g_start": self.n_groups + 1, "g_off": self.n_groups, "g_lines": self.n_groups,
-               "ff_rel": self.n_lines, "plc_head": cl, "out_deg": cl,
-               "ps_head_rev": cs, "ps_deg": cs, "plc_next": self.n_plc, "plc_dst": self.n_plc,
-               "ps_src": self.n_ps, "ps_dst": self.n_ps, "ps_t": self.n_ps, "ps_next_fwd": self.n_ps,
-               "ps_next_rev": self.n_ps, "prev_win": self.n_prev, "prev_act": self.n_prev_act}
-        d = {}
-        for k in self.STATE:
-            v = getattr(self, k)
-            d[k] = np.asarray(v[:lim[k]] if k in lim else v).copy()
-        return d
+        return {"ff_bits": nb, "ff_count": self.n_cols, "ff_thr": self.n_cols, "g_bits": self.n_groups,
+                "g_start": self.n_groups + 1, "g_off": self.n_groups, "g_lines": self.n_groups,
+                "ff_rel": self.n_lines, "plc_head": cl, "out_deg": cl,
+                "ps_head_rev": cs, "ps_deg": cs, "plc_next": self.n_plc, "plc_dst": self.n_plc,
+                "ps_src": self.n_ps, "ps_dst": self.n_ps, "ps_t": self.n_ps, "ps_next_fwd": self.n_ps,
+                "ps_next_rev": self.n_ps, "prev_win": self.n_prev, "prev_act": self.n_prev_act}
+
+    def state_array(self, name: str) -> np.ndarray:
+        """State array ``name`` as it is now (the used part of a growing one), not copied."""
+        v = getattr(self, name)
+        return np.asarray(v[:self.used()[name]] if name in self.GROWING else v)
+
+    def get_state(self) -> dict:
+        """The learned state, trimmed to what is in use."""
+        return {k: self.state_array(k).copy() for k in self.STATE}
 
     def set_state(self, d: dict) -> None:
         n_cols = int(d["n_cols"])

@@ -67,6 +67,7 @@ class Minicolumns(Group):
     main_output = "winners"
     parallel_safe = True
     state = MinicolumnNetwork.STATE
+    growing = MinicolumnNetwork.GROWING
 
     def setup(self, inputs):
         p = self.p
@@ -99,6 +100,9 @@ class Minicolumns(Group):
 
     def get_state(self):
         return self.mcn.get_state()
+
+    def state_array(self, name):
+        return self.mcn.state_array(name)
 
     def set_state(self, state):
         self.mcn.set_state(state)
