@@ -154,6 +154,14 @@ class Group:
     def capacity(self) -> int:
         return self.n
 
+    @classmethod
+    def takes_size(cls, size: tuple[int, ...], shape: tuple[int, ...]) -> bool:
+        """Whether the YAML ``size:`` was honoured by the group's final ``shape``:
+        the shape itself, or the shape of each item of a batch (a leading axis, as
+        ``place.pr_batch`` has one row per view). A size that is not honoured is
+        refused at build time, never ignored."""
+        return tuple(shape) == tuple(size) or tuple(shape[1:]) == tuple(size)
+
     def setup(self, inputs: dict[str, list[InputInfo]]) -> dict[str, Port]:
         """Allocate state and return the output ports. Called once at build time
         with the shapes of the incoming links; the default is one float32 output

@@ -104,6 +104,10 @@ class Network:
             if g.shape is None:
                 main = out.get(cls.main_output) or next(iter(out.values()))
                 g.shape = main.shape
+            if gs.size is not None and not cls.takes_size(tuple(gs.size), tuple(g.shape)):
+                raise BuildError(f"{gs.mark} groups.{name}.size: {gs.type} does not take this size: it "
+                                 f"gave {list(gs.size)}, the group's shape is {list(g.shape)} (derived "
+                                 f"from its params and inputs; remove `size:` or see `neurosim list {gs.type}`)")
             ports[name] = out
             g.out = {k: np.zeros(v.shape, v.dtype) for k, v in out.items()}
             self.groups[name] = g

@@ -256,3 +256,23 @@ def test_missing_data_like_file(tmp_path):
 def test_file_not_found():
     with pytest.raises(SpecError, match="no_such.yaml: file not found"):
         load_spec("no_such.yaml")
+
+
+def test_misfit_size_is_refused_with_its_line(tmp_path, capsys):
+    """A `size:` the type does not take (its shape comes from its params) is refused,
+    never ignored: `ratslam.pose_cells` is (n_xy, n_xy, n_th) from its params."""
+    text = BASE.replace("groups:\n", "groups:\n  pose: {type: ratslam.pose_cells, size: 7}\n"
+                        "  odo: {type: basic.constant, size: 2}\n")
+    text += "  - {from: odo, to: pose, role: odometry}\n"
+    msg, p = err(tmp_path, text, BuildError)
+    assert msg.startswith(f"{p}:3 groups.pose.size: ratslam.pose_cells does not take this size: it gave [7], "
+                          f"the group's shape is [")
+    from neurosim.cli import main
+    assert main(["check", str(p)]) == 2
+    assert capsys.readouterr().err.strip().endswith(f"see `neurosim list ratslam.pose_cells`)")
+
+
+def test_size_a_type_honours_is_kept(tmp_path):
+    net = build(load_spec(write(tmp_path, BASE.replace("size: 10", "size: [2, 5]"))))
+    with net:
+        assert net.groups["protos"].shape == (2, 5)
