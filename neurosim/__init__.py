@@ -17,6 +17,10 @@ from .group import EndOfData, Group, Input, InputInfo, Port
 from .params import Param, ParamValues
 from .registry import GROUPS, RULES, TOPOLOGIES, register_group, register_rule, register_topology
 
+# The engine's own link types and learning rules, registered here and only here
+# (the registry imports neither: no import circle; plugins come by entry point).
+from . import learning, links  # noqa: E402,F401  isort: skip
+
 __version__ = "0.1.0"
 
 __all__ = [

@@ -95,8 +95,23 @@ def cmd_plan(args):
     from .describe import plan_text
     from .network import build
     spec = _load(args)
-    net = build(spec, seed=args.seed, threads=args.threads)
+    net = build(spec, seed=args.seed, threads=args.threads, prefetch=args.prefetch and not args.node)
     try:
+        if args.node:
+            from .distributed import node_plan, placement_of
+            if args.node not in placement_of(spec):
+                from .errors import did_you_mean
+                nodes = placement_of(spec)
+                raise SpecError(f"--node {args.node}: no such node{did_you_mean(args.node, nodes)} "
+                                f"(nodes: {', '.join(nodes)})")
+            net.use_plan(node_plan(net, args.node, prefetch=args.prefetch))
+        elif args.measure:
+            from .loop import RunLoop
+            steps = RunLoop.WARMUP + RunLoop.MEASURE
+            if args.prefetch:
+                from .prefetch import Prefetcher
+                steps = max(steps, Prefetcher.CALIBRATION[1] + 1)
+            net.run(steps)
         print(plan_text(net))
     finally:
         net.close()
@@ -142,7 +157,7 @@ def _node_options(args, node):
     from .distributed import NodeOptions
     return NodeOptions(node=node, mode=args.mode, timeout=args.timeout, wait_peers=args.wait_peers,
                        window=args.window, run_id=args.run, listen=args.listen or [],
-                       connect=args.connect or [], zenoh_config=args.zenoh_config)
+                       connect=args.connect or [], zenoh_config=args.zenoh_config, prefetch=args.prefetch)
 
 
 def cmd_node(args):
@@ -152,7 +167,8 @@ def cmd_node(args):
                    out_dir=Path(args.out) if args.out else None,
                    save_state=Path(args.save_state) if args.save_state else None,
                    load_state=Path(args.load_state) if args.load_state else None,
-                   threads=args.threads, progress=not args.no_progress)
+                   threads=args.threads, progress=not args.no_progress,
+                   check_finite=not args.no_check_finite)
     print(f"node {args.node}: {res['steps']} steps ({res['steps_per_s']} steps/s), {res['stopped']}")
     return 0
 
@@ -163,7 +179,8 @@ def cmd_launch(args):
     out = Path(args.out) if args.out else Path("runs") / f"{spec.name}-{time.strftime('%Y%m%d-%H%M%S')}"
     res = launch(Path(args.network), spec, steps=args.steps, out_dir=out, seed=args.seed, mode=args.mode,
                  timeout=args.timeout, save_state=Path(args.save_state) if args.save_state else None,
-                 load_state=Path(args.load_state) if args.load_state else None, overrides=args.set)
+                 load_state=Path(args.load_state) if args.load_state else None, overrides=args.set,
+                 extra=["--record", args.record] if args.record else None)
     for n, info in res["nodes"].items():
         print(f"node {n}: {info['steps']} steps ({info['steps_per_s']} steps/s), {info['stopped']}")
     print(f"results in {out}")
@@ -250,12 +267,19 @@ def make_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("check", help="validate a network (spec and build) without running it")
     _net_args(p)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--record", metavar="G[.OUT],...", help="also check these record addresses (as run --record)")
     p.set_defaults(func=cmd_check)
 
-    p = sub.add_parser("plan", help="print the step plan: generations, scales, learning, delays")
+    p = sub.add_parser("plan", help="print the step plan the run options produce: passes, generations, "
+                                    "scales, learning, delays")
     _net_args(p)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--threads", type=int, default=1, help="worker threads (as run --threads)")
+    p.add_argument("--prefetch", action="store_true", help="as run --prefetch")
+    p.add_argument("--node", metavar="NAME", help="the plan of one node of placement: (as neurosim node)")
+    p.add_argument("--measure", action="store_true",
+                   help="run the first steps, as a run does, and print the plan they choose "
+                        "(generations in parallel, the prefetch worker's share)")
     p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser("graph", help="draw the network (-o net.png|.svg|.dot; DOT on stdout otherwise)")
@@ -284,6 +308,7 @@ def make_parser() -> argparse.ArgumentParser:
                        help="sync: bit-identical to one process; async: latest value (live robots)")
         p.add_argument("--timeout", type=float, default=5.0,
                        help="seconds without an answer before a peer counts as gone (default 5)")
+        p.add_argument("--record", metavar="G[.OUT],...", help="outputs to record, added to the file's record:")
         p.add_argument("--save-state", metavar="DIR", help="save each node's state (DIR/NODE with launch)")
         p.add_argument("--load-state", metavar="DIR", help="start each node from its saved state")
 
@@ -297,7 +322,10 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config (TLS, access control, ...)")
     p.add_argument("--wait-peers", type=float, default=30.0, help="seconds to wait for the other nodes")
     p.add_argument("--window", type=int, default=16, help="max steps a producer runs ahead (sync; default 16)")
-    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--threads", type=int, default=1, help="worker threads (default 1)")
+    p.add_argument("--prefetch", action="store_true",
+                   help="compute this node's open-loop sources one step ahead on a thread")
+    p.add_argument("--no-check-finite", action="store_true", help="do not check outputs for NaN/inf")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_node)
 

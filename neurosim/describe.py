@@ -6,6 +6,8 @@ import inspect
 from pathlib import Path
 
 from .errors import SpecError
+from .loop import RunLoop
+from .plan import ScaleTask
 from .params import REQUIRED
 from .registry import GROUPS, RULES, TOPOLOGIES
 
@@ -94,30 +96,40 @@ def _example_ports(cls) -> dict:
         return {}
 
 
-def plan_text(network) -> str:
-    sched = network.scheduler
+def plan_text(network, plan=None) -> str:
+    """The plan (default: the one the network's next step runs) as text: the
+    passes that made it, the prefetched sources, each block's generations (which
+    run on threads), inner scales, learning phase and delay buffers."""
+    plan = plan or network.plan
     lines = [f"network {network.spec.name}: {len(network.groups)} groups, {len(network.links)} links, "
-             f"{sched.threads} thread(s)"]
+             f"{plan.threads} thread(s)" + (f", node {plan.node}" if plan.node else ""),
+             "passes: " + " → ".join(plan.passes)]
+    measured = any("(measured)" in p or "(forced)" in p for p in plan.passes)
+    if plan.threads > 1 and not any(any(b.parallel) for b in plan.blocks):
+        if measured:
+            lines.append("threads: measured; no generation has two tasks heavy enough to pay for a "
+                         "thread's hand-off, so every generation runs on the main thread")
+        else:
+            lines.append(f"threads: no generation in parallel yet; a run measures its steps "
+                         f"{RunLoop.WARMUP}–{RunLoop.WARMUP + RunLoop.MEASURE - 1} (after warm-up) and then "
+                         f"runs in parallel the generations with two heavy tasks (--measure shows that choice)")
+    if plan.prefetch:
+        pf = network.prefetcher
+        staged = [t.name for t in pf.stage] if pf is not None and pf.stage else []
+        lines.append("prefetch (one step ahead, before the step): " + ", ".join(t.name for t in plan.prefetch)
+                     + (f"; on the worker thread: {', '.join(staged)}" if staged else
+                        "; the worker's share is measured on the run's first steps"))
 
     def block_lines(block, indent):
         pad = " " * indent
         for gi, gen in enumerate(block.generations):
-            par = " (parallel)" if block.parallel and block.parallel[gi] else ""
-            names = []
-            for t in gen:
-                if t.group is None:
-                    names.append(t.name)
-                else:
-                    every = f" every {t.every}" if t.every > 1 else ""
-                    names.append(f"{t.name}{every}")
+            par = " (parallel)" if block.is_parallel(gi) else ""
+            names = [t.name + (f" every {t.every}" if t.every > 1 else "") for t in gen]
             lines.append(f"{pad}generation {gi}{par}: {', '.join(names)}")
             for t in gen:
-                if t.group is None:
-                    b = t.block
-                    until = ""
-                    if b.until is not None:
-                        s = network.spec.scales[b.name]
-                        until = f" or until {'.'.join(x for x in s.until if x)}"
+                if isinstance(t, ScaleTask):
+                    b = plan.block(t.block_name)
+                    until = f" or until {'.'.join(b.until)}" if b.until else ""
                     lines.append(f"{pad}  scale {b.name}: repeat {b.repeat}{until}")
                     block_lines(b, indent + 4)
         if block.learning:
@@ -126,8 +138,8 @@ def plan_text(network) -> str:
             lines.append(f"{pad}delay buffers: " + "; ".join(f"{l.label} (delay {l.delay})" for l in block.delayed))
 
     lines.append("step:")
-    block_lines(sched.outer, 2)
-    lines.append("  record and publish, then the next step")
+    block_lines(plan.outer, 2)
+    lines.append("  then the observers (recording, progress, control), then the next step")
     return "\n".join(lines)
 
 

@@ -24,17 +24,18 @@ import socket
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from . import checkpoint
-from .errors import NeurosimError, SpecError, TransportError
+from .errors import SpecError, TransportError
 from .group import EndOfData
+from .loop import Observer, Progress, Recording, RunLoop
 from .network import Network, build
-from .record import NpyStream, Recorder
-from .runtime import GroupTask, ScaleTask
+from .plan import Block, GroupTask, Plan, ScaleTask, Task, with_prefetch, with_threads
+from .record import NpyStream
 from .spec import NetworkSpec
 from .transport import Encoder, Fabric, open_session, zenoh_config
 
@@ -74,36 +75,27 @@ def exchanges(net: Network) -> dict[str, set[tuple[str, str]]]:
     return need
 
 
-class _Receive:
+class _Receive(Task):
     """A remote group, as seen by this node: wait for its outputs of step t."""
 
-    parallel_safe = False
+    worker_ok = False
 
-    def __init__(self, node, group, boxes, every, inner):
-        self.inner = inner        # in an inner scale: messages carry the iteration
-        self.node = node          # the _NodeRunner
-        self.remote = node.where[group.name]
+    def __init__(self, node, remote, group, boxes, every, scale):
+        super().__init__()
+        self.scale = scale        # in an inner scale: messages carry the iteration
+        self.node = node          # the _NodeRunner (None: a plan for printing)
+        self.remote = remote
         self.group_obj = group
         self.boxes = boxes        # [(output name, Inbox, out array)]
         self.every = every
         self.name = f"{group.name} (from {self.remote})"
-        self.time_s = 0.0
-        self.calls = 0
-        self.ages = {}
-
-    @property
-    def group(self):
-        return None
-
-    @property
-    def mean_us(self):
-        return 1e6 * self.time_s / self.calls if self.calls else 0.0
+        self.writes = frozenset((group.name,))
 
     def run(self, step, tick, check):
         if tick % self.every:
             return
         t0 = time.perf_counter()
-        it = tick if self.inner else 0
+        it = tick if self.scale is not None else 0
         for out_name, box, array in self.boxes:
             if self.node.mode == "sync":
                 self.node.wait_message(box, array, step, it, self.remote)
@@ -113,31 +105,26 @@ class _Receive:
         self.calls += 1
 
 
-class _Publish:
+class _Publish(Task):
     """A local group whose outputs other nodes read: run it, then publish."""
 
-    def __init__(self, task: GroupTask, pubs, inner):
-        self.inner = inner
+    worker_ok = False
+
+    def __init__(self, task: GroupTask, pubs):
         self.task = task
         self.pubs = pubs          # [(publisher, Encoder)]
         self.name = task.name
         self.every = task.every
+        self.scale = task.scale
+        self.reads, self.writes = task.reads, task.writes
 
     @property
     def group(self):
         return self.task.group
 
-    @property
-    def mean_us(self):
-        return self.task.mean_us
-
-    @property
-    def time_s(self):
-        return self.task.time_s
-
-    @property
-    def calls(self):
-        return self.task.calls
+    # the wrapped task keeps the timing
+    time_s = property(lambda self: self.task.time_s, lambda self, v: setattr(self.task, "time_s", v))
+    calls = property(lambda self: self.task.calls, lambda self, v: setattr(self.task, "calls", v))
 
     def check(self, step, where=""):
         self.task.check(step, where)
@@ -146,9 +133,70 @@ class _Publish:
         if tick % self.every:
             return
         self.task.run(step, tick, check)
-        it = tick if self.inner else 0
+        it = tick if self.scale is not None else 0
         for pub, enc in self.pubs:
             pub.put(enc.encode(step, it))
+
+
+def node_plan(net: Network, node: str, *, prefetch: bool = False, fabric: Fabric | None = None,
+              runner=None) -> Plan:
+    """The plan node ``node`` runs: the distribution pass over the network's plan
+    (receiving and publishing through ``fabric``; without one, for printing only),
+    then the prefetch pass if asked, then the threads pass (measured during the run)."""
+    where = node_of(net.spec)
+    local = {g for g, n in where.items() if n == node}
+    need = exchanges(net)
+    mine: dict[str, set] = {}
+    for n, pairs in need.items():
+        for g, o in pairs:
+            if where[g] == node:
+                mine.setdefault(g, set()).add(o)
+    boxes: dict[str, list] = {}
+    for g, o in sorted(need[node]):
+        arr = net.groups[g].out[o]
+        boxes.setdefault(g, []).append((o, fabric.inbox(g, o, arr.dtype, arr.shape) if fabric else None, arr))
+    pubs = {g: [(fabric.publisher(g, o), Encoder(net.groups[g].out[o])) if fabric else (None, None)
+                for o in sorted(outs)] for g, outs in mine.items()}
+
+    def receive(task, scale):
+        if task.name in boxes:
+            return _Receive(runner, where[task.name], task.group, boxes[task.name], task.every, scale)
+        return None
+
+    def publish(task):
+        return _Publish(task, pubs[task.name]) if task.name in pubs else None
+
+    plan = distribute(net.base_plan, node, local, receive, publish)
+    if prefetch:
+        plan = with_prefetch(plan, net.links, net.spec.groups)
+    return with_threads(plan, net.scheduler.threads)
+
+
+def distribute(plan: Plan, node: str, local: set[str], receive, publish) -> Plan:
+    """The distribution pass: the plan of node ``node``. A remote group becomes
+    ``receive(task, scale)`` (or nothing, when this node reads none of its
+    outputs); a local group that other nodes read becomes ``publish(task)``; the
+    learning, delays and learn masks are those of the local groups."""
+    def cut(b: Block) -> Block:
+        gens = []
+        for gen in b.generations:
+            new = []
+            for task in gen:
+                if isinstance(task, ScaleTask):
+                    new.append(task)
+                elif task.name not in local:
+                    r = receive(task, b.name)
+                    if r is not None:
+                        new.append(r)
+                else:
+                    new.append(publish(task) or task)
+            if new:
+                gens.append(tuple(new))
+        return replace(b, generations=tuple(gens), parallel=(False,) * len(gens),
+                       learning=tuple(l for l in b.learning if l.target.name in local),
+                       delayed=tuple(l for l in b.delayed if l.target.name in local),
+                       members=tuple(g for g in b.members if g.name in local))
+    return plan.with_blocks(cut, f"distribute (node {node})", node=node)
 
 
 @dataclass
@@ -162,6 +210,7 @@ class NodeOptions:
     listen: list[str] = field(default_factory=list)
     connect: list[str] = field(default_factory=list)
     zenoh_config: str | None = None
+    prefetch: bool = False
 
 
 class _NodeRunner:
@@ -181,45 +230,10 @@ class _NodeRunner:
         self.producers = sorted({self.where[g] for g, _ in need[self.node]})
         self.consumers = sorted(n for n, pairs in need.items()
                                 if n != self.node and any(self.where[g] == self.node for g, _ in pairs))
-        mine = {}
-        for n, pairs in need.items():
-            for g, o in pairs:
-                if self.where[g] == self.node:
-                    mine.setdefault(g, set()).add(o)
         self.age_streams = {}
         self.source_step: dict[str, int] = {}
         self.out_dir = out_dir
-        boxes = {}
-        for g, o in sorted(need[self.node]):
-            arr = net.groups[g].out[o]
-            boxes.setdefault(g, []).append((o, fabric.inbox(g, o, arr.dtype, arr.shape), arr))
-        pubs = {g: [(fabric.publisher(g, o), Encoder(net.groups[g].out[o])) for o in sorted(outs)]
-                for g, outs in mine.items()}
-        self._rewrite(boxes, pubs)
-
-    def _rewrite(self, boxes, pubs):
-        for block in self.net.scheduler.blocks:
-            gens = []
-            for gen in block.generations:
-                new = []
-                for task in gen:
-                    if isinstance(task, ScaleTask):
-                        new.append(task)
-                    elif task.group.name not in self.local:
-                        if task.group.name in boxes:
-                            new.append(_Receive(self, task.group, boxes[task.group.name], task.every,
-                                                block.name is not None))
-                    elif task.group.name in pubs:
-                        new.append(_Publish(task, pubs[task.group.name], block.name is not None))
-                    else:
-                        new.append(task)
-                if new:
-                    gens.append(new)
-            block.generations = gens
-            block.parallel = [False] * len(gens)
-            block.learning = [l for l in block.learning if l.target.name in self.local]
-            block.delayed = [l for l in block.delayed if l.target.name in self.local]
-            block.members = [g for g in block.members if g.name in self.local]
+        self.plan = node_plan(net, self.node, prefetch=opts.prefetch, fabric=fabric, runner=self)
 
     # -------------------------------------------------------------- waiting
     def wait_message(self, box, array, step, it, peer):
@@ -349,9 +363,50 @@ class _NodeRunner:
             s.close()
 
 
+class _Control(Observer):
+    """The node's control server, answered at the step barrier; a ``stop`` request
+    stops the run after the current step."""
+
+    def __init__(self, control):
+        self.control = control
+
+    def before_step(self, loop, step):
+        self.control.serve()
+        if self.control.stop_requested:
+            loop.request_stop("stopped by request")
+
+
+class _Backpressure(Observer):
+    """Sync mode: do not start a step more than ``window`` steps ahead of a consumer."""
+
+    def __init__(self, runner):
+        self.runner = runner
+
+    def before_step(self, loop, step):
+        if loop.stop_reason is None:
+            self.runner.wait_consumers(step)
+
+
+class _Report(Observer):
+    """Tells the peers this node's progress every ``every`` steps: enough for the
+    backpressure window, and each report is a message the peers' callbacks handle
+    on their hot path."""
+
+    def __init__(self, fabric, every):
+        self.fabric, self.every = fabric, every
+
+    def after_step(self, loop, step):
+        if (step + 1) % self.every == 0:
+            self.fabric.report(step + 1)
+
+
 def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: int = 0,
              out_dir: Path | None = None, save_state: Path | None = None, load_state: Path | None = None,
-             threads: int = 1, progress: bool = False) -> dict:
+             threads: int = 1, progress: bool = False, check_finite: bool = True, observers=()) -> dict:
+    """Run node ``opts.node`` of a distributed run through the run loop: the
+    network's plan cut for this node (the distribution pass), then prefetch and
+    threads as asked; recording, progress, control and the NaN check as in one
+    process."""
     where = node_of(spec)
     placement = placement_of(spec)
     if opts.node not in placement:
@@ -362,9 +417,7 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
         raise SpecError(f"--mode {opts.mode}: expected sync or async")
     local = {g for g, n in where.items() if n == opts.node}
     peers = [n for n in placement if n != opts.node]
-    net = build(spec, seed=seed, threads=threads)
-    stop = {"flag": False}
-    old = {s: signal.signal(s, lambda *a: stop.update(flag=True)) for s in (signal.SIGINT, signal.SIGTERM)}
+    net = build(spec, seed=seed, threads=threads, check_finite=check_finite)
     prefix = f"neurosim/{spec.name}/{opts.run_id}"
     result = {"node": opts.node, "groups": sorted(local), "steps": 0, "stopped": None, "error": None}
     try:
@@ -375,61 +428,31 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
             fabric = Fabric(session, prefix, opts.node, peers)
             try:
                 runner = _NodeRunner(net, fabric, opts, out_dir)
+                net.use_plan(runner.plan)
                 from .control import ControlServer
                 control = ControlServer(session, prefix, opts.node, net, local, save_state)
                 fabric.start()
                 fabric.wait_for_peers(opts.wait_peers)
-                if steps is None:
-                    steps = net.default_steps()
-                    if steps is None:
-                        raise SpecError("the network has no finite source: give --steps N")
-                items = [it for it in net.record_items if it[0].split(".")[0] in local]
-                recorder = Recorder(out_dir, items) if out_dir is not None and items else None
-                # progress every few steps: enough for the backpressure window, and each
-                # report is a message the peers' callbacks must handle on the hot path
-                report_every = max(1, opts.window // 2)
-                t0 = time.perf_counter()
-                error = None
-                bar = None
+                obs = [_Control(control), _Backpressure(runner), _Report(fabric, max(1, opts.window // 2)),
+                       *observers]
+                items = net.record_items(only=local)
+                recording = Recording(out_dir, items) if out_dir is not None and items else None
+                if recording is not None:
+                    obs.append(recording)
                 if progress:
-                    from tqdm import tqdm
-                    bar = tqdm(total=steps, unit="step", leave=False, desc=opts.node)
-                try:
-                    for _ in range(steps):
-                        control.serve()
-                        if stop["flag"] or control.stop_requested:
-                            result["stopped"] = "signal" if stop["flag"] else "stopped by request"
-                            break
-                        runner.wait_consumers(net.step_count)
-                        try:
-                            net.step()
-                        except EndOfData:
-                            result["stopped"] = "end of data"
-                            break
-                        if recorder is not None:
-                            recorder.record(net.step_count - 1)
-                        if net.step_count % report_every == 0:
-                            fabric.report(net.step_count)
-                        result["steps"] += 1
-                        if result["steps"] == 1:
-                            t1 = time.perf_counter()  # after the first step (numba compilation, peers' first)
-                        if bar is not None:
-                            bar.update(1)
-                    else:
-                        result["stopped"] = "completed"
-                except NeurosimError as e:
-                    error = e
-                    result["stopped"] = "error"
-                    result["error"] = str(e)
-                finally:
-                    if bar is not None:
-                        bar.close()
+                    obs.append(Progress(desc=opts.node))
+                outcome = RunLoop(net, steps, obs, handle_signals=True).run()
+                error = outcome.error
+                result.update(steps=outcome.steps, stopped=outcome.stopped, error=str(error) if error else None)
                 fabric.report(net.step_count, end=result["stopped"], error=result["error"], node=opts.node)
-                result["run_s"] = round(time.perf_counter() - t0, 4)
-                result["steps_per_s"] = round(result["steps"] / result["run_s"], 2) if result["run_s"] else None
-                if result["steps"] > 1:
-                    result["steady_steps_per_s"] = round((result["steps"] - 1) / (time.perf_counter() - t1), 2)
-                result["recordings"] = recorder.close() if recorder is not None else {}
+                result["run_s"] = outcome.run_s
+                result["steps_per_s"] = outcome.steps_per_s
+                if outcome.steady_steps_per_s is not None:
+                    result["steady_steps_per_s"] = outcome.steady_steps_per_s
+                result["plan"] = list(net.plan.passes)
+                result["parallel_generations"] = outcome.parallel
+                result["prefetched"] = [t.group.name for t in net.prefetcher.stage] if net.prefetcher else []
+                result["recordings"] = recording.recorded if recording is not None else {}
                 result["received_messages"] = sum(b.received for gen in _receives(net) for _o, b, _a in gen.boxes)
                 result["dropped_messages"] = sum(b.dropped for gen in _receives(net) for _o, b, _a in gen.boxes)
                 result["timings_us"] = net.timings()
@@ -452,16 +475,13 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
             raise error
         return result
     finally:
-        for s, h in old.items():
-            signal.signal(s, h)
         net.close()
 
 
 def _receives(net):
-    for block in net.scheduler.blocks:
-        for task in block.tasks():
-            if isinstance(task, _Receive):
-                yield task
+    for task in net.plan.tasks():
+        if isinstance(task, _Receive):
+            yield task
 
 
 # ------------------------------------------------------------------ launch

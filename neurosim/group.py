@@ -136,6 +136,7 @@ class Group:
         self.out: dict[str, np.ndarray] = {}
         self.inputs: dict[str, tuple[InputLink, ...]] = {}
         self.step_index = 0          # the outer step being computed (set by the engine)
+        self.iteration = 0           # the iteration of its inner scale (0 in the outer step; set by the engine)
         self.active = 0              # recruited neurons (when ``recruits``)
         self.learn_mask: np.ndarray | None = None     # neurons learning this tick
         self.recruit_mask: np.ndarray | None = None   # neurons recruited this tick
@@ -246,6 +247,16 @@ class Group:
         self._masks()
         self.learn_mask[idx] = True
         self._learn_dirty = True
+
+    @property
+    def learning_marked(self) -> bool:
+        """Whether a neuron was recruited or marked for learning this tick."""
+        return self._learn_dirty
+
+    def prepare_learning(self) -> None:
+        """Allocate the learn and recruit masks (the engine calls this when a link
+        with a rule feeds the group)."""
+        self._masks()
 
     def _masks(self):
         if self.learn_mask is None:

@@ -2,18 +2,19 @@
 and links (arrays allocated, kernels bound, step plan made)."""
 from __future__ import annotations
 
-import signal
 import zlib
 from pathlib import Path
 
 import numpy as np
 
 from .errors import BuildError, NeurosimError, SpecError, did_you_mean
-from .group import EndOfData, Group, InputInfo, Port
+from .group import Group, InputInfo, Port
 from .links import InputLink
+from .loop import Observer, Progress, RunLoop, _Call
 from .params import ParamValues, resolve_params
 from .registry import GROUPS, RULES, TOPOLOGIES
-from .runtime import Scheduler, build_blocks
+from .plan import Plan, with_prefetch, with_threads
+from .runtime import Scheduler, make_plan
 from .spec import NetworkSpec
 
 _KIND = {"float": "f", "bool": "b", "int": "iu", "number": "fiub"}
@@ -56,16 +57,39 @@ class Network:
         self.links: list[InputLink] = []
         self._stop_requested = False
         self.scheduler = Scheduler(threads, min_parallel_us=min_parallel_us)
+        self.scheduler.read = self.read
         self.prefetcher = None
+        self.last_outcome = None
+        self.steps_taken = 0          # steps computed since the build (a resumed run counts from 0)
+        self.calibration = None       # task timings at the end of the run loop's warm-up
         try:
             self._build()
+            plan = self.base_plan
             if prefetch:
-                from .prefetch import Prefetcher
-                pf = Prefetcher(self)
-                self.prefetcher = pf if pf.active else None
+                plan = with_prefetch(plan, self.links, spec.groups)
+            self.use_plan(with_threads(plan, threads))
         except BaseException:
-            self.scheduler.close()
+            self.close()
             raise
+
+    def use_plan(self, plan: Plan) -> None:
+        """Execute ``plan`` from the next step on (a pass's result over this
+        network's plan). The prefetched sources are fixed once they started."""
+        if self.prefetcher is not None and plan.prefetch != self.scheduler.plan.prefetch:
+            raise BuildError("the prefetched sources of a network cannot change once it has run")
+        if plan.prefetch and self.prefetcher is None:
+            from .prefetch import Prefetcher
+            self.prefetcher = Prefetcher(self, plan.prefetch)
+        self.scheduler.set_plan(plan)
+
+    def read(self, group: str, output: str) -> np.ndarray:
+        """The array through which observers (recorder, watch, viewer) and the
+        plan's readers see ``group.output`` as of the current step: the group's own
+        output, or its published copy when the group is prefetched."""
+        pf = self.prefetcher
+        if pf is not None and group in pf.sources:
+            return pf.output(group, output)
+        return self.groups[group].out[output]
 
     # ------------------------------------------------------------------ build
     def _build(self):
@@ -147,7 +171,7 @@ class Network:
         for name, g in self.groups.items():
             g.inputs = {role: tuple(ls) for role, ls in bound[name].items()}
             if any(l.rule is not None for ls in g.inputs.values() for l in ls):
-                g._masks()
+                g.prepare_learning()
         for name, g in self.groups.items():
             try:
                 g.init()
@@ -157,13 +181,51 @@ class Network:
                 raise BuildError(f"groups.{name} ({g.type_name}): init failed: {type(e).__name__}: {e}") from e
         finite = {n: [(k, a.reshape(-1)) for k, a in g.out.items() if a.dtype.kind == "f"]
                   for n, g in self.groups.items()}
-        self.outer = build_blocks(self.groups, spec.groups, self.links, spec.scales, self.scheduler, finite)
+        self.base_plan = make_plan(self.groups, spec.groups, self.links, spec.scales, self.scheduler, finite,
+                                   spec.name)
         # Record targets resolved here, so `neurosim check` catches a bad output name.
-        self.record_items = []
-        for r in spec.record:
-            g = self.groups[r.group]
-            out = _resolve_port_name(r, ports[r.group], type(g), r.output, what="record")
-            self.record_items.append((f"{r.group}.{out}", g.out[out], r.every))
+        self.record_targets = [self._record_target(r, ports) for r in spec.record]
+
+    def _record_target(self, r, ports) -> tuple[str, str, str, int]:
+        """(key, owning group, what, every) of a record entry; ``what`` is the
+        output's name, ``state:NAME`` or ``weights:INDEX``."""
+        if r.kind == "weights":
+            link = self.links[r.link]
+            if link.topology.w is None:
+                raise BuildError(f"{r.mark} record: {r.key}: link {link.label} ({link.topology.type_name}) "
+                                 f"has no weights")
+            return r.key, link.target.name, f"weights:{r.link}", r.every
+        g = self.groups[r.group]
+        if r.kind == "state":
+            if r.output in type(g).growing:
+                raise BuildError(f"{r.mark} record: {r.key}: this state array grows as the run goes (its "
+                                 f"used part changes size), so it cannot be one recording of fixed shape; "
+                                 f"save it with --save-state")
+            return r.key, g.name, f"state:{r.output}", r.every
+        out = _resolve_port_name(r, ports[r.group], type(g), r.output, what="record")
+        return f"{r.group}.{out}", g.name, out, r.every
+
+    def record_items(self, only: set[str] | None = None) -> list[tuple[str, object, int]]:
+        """(key, array or function giving it, every) of what the spec records, for
+        :class:`~neurosim.record.Recorder`; ``only``: of these groups (a node's). A
+        learned memory (a link's weights, a recruiting group's state) also records
+        its used size over time, as ``KEY.used``."""
+        items = []
+        for key, owner, what, every in self.record_targets:
+            if only is not None and owner not in only:
+                continue
+            g = self.groups[owner]
+            if what.startswith("weights:"):
+                items.append((key, self.links[int(what.split(":")[1])].topology.w, every))
+            elif what.startswith("state:"):
+                name = what.split(":", 1)[1]
+                items.append((key, lambda g=g, name=name: g.state_array(name), every))
+            else:
+                items.append((key, self.read(owner, what), every))
+                continue
+            if type(g).recruits:
+                items.append((f"{key}.used", lambda g=g: np.asarray(g.active, np.int64), every))
+        return items
 
     # ------------------------------------------------------------------- run
     def step(self, *, _ahead: bool = False) -> None:
@@ -172,6 +234,7 @@ class Network:
             self.prefetcher.begin(self.step_count, ahead=_ahead)
         self.scheduler.run_step(self.step_count, self.check_finite)
         self.step_count += 1
+        self.steps_taken += 1
 
     def default_steps(self) -> int | None:
         lengths = [g.length() for g in self.groups.values()]
@@ -179,48 +242,23 @@ class Network:
         return min(lengths) if lengths else None
 
     def run(self, steps: int | None, *, recorder=None, progress: bool = False,
-            handle_signals: bool = False, on_step=None) -> int:
-        """Run ``steps`` outer steps (``None``: until the sources end). Returns the
-        number of steps run. Ctrl-C / SIGTERM (with ``handle_signals``) stop
-        cleanly after the current step."""
-        if steps is None:
-            steps = self.default_steps()
-            if steps is None:
-                raise BuildError("the network has no finite source: give --steps N")
-        bar = None
+            handle_signals: bool = False, on_step=None, observers=()) -> int:
+        """Run ``steps`` outer steps (``None``: until the sources end) through the
+        run loop (:mod:`neurosim.loop`). Returns the number of steps run; raises
+        the error that stopped the run. Ctrl-C / SIGTERM (with ``handle_signals``)
+        stop cleanly after the current step."""
+        obs = list(observers)
+        if recorder is not None:
+            obs.append(_RecorderCall(recorder))
+        if on_step is not None:
+            obs.append(_Call(on_step))
         if progress:
-            from tqdm import tqdm
-            bar = tqdm(total=steps, unit="step", dynamic_ncols=True, mininterval=0.5, leave=False)
-        old = {}
-        if handle_signals:
-            for sig in (signal.SIGINT, signal.SIGTERM):
-                old[sig] = signal.signal(sig, self._request_stop)
-        done = 0
-        pf = self.prefetcher
-        try:
-            for i in range(steps):
-                # a step whose sources are already computing is finished, not dropped
-                if self._stop_requested and (pf is None or pf.inflight is None):
-                    break
-                try:
-                    self.step(_ahead=pf is not None and i + 1 < steps and not self._stop_requested)
-                except EndOfData:
-                    break
-                if recorder is not None:
-                    recorder.record(self.step_count - 1)
-                if on_step is not None:
-                    on_step(self)
-                done += 1
-                if bar is not None:
-                    bar.update(1)
-        finally:
-            if pf is not None:
-                pf.settle()
-            if bar is not None:
-                bar.close()
-            for sig, h in old.items():
-                signal.signal(sig, h)
-        return done
+            obs.append(Progress())
+        outcome = RunLoop(self, steps, obs, handle_signals=handle_signals).run()
+        self.last_outcome = outcome
+        if outcome.error is not None:
+            raise outcome.error
+        return outcome.steps
 
     def _request_stop(self, signum, frame):
         self._stop_requested = True
@@ -229,8 +267,22 @@ class Network:
         self._stop_requested = True
 
     @property
+    def stop_requested(self) -> bool:
+        return self._stop_requested
+
+    @property
     def stopped_by_signal(self) -> bool:
         return self._stop_requested
+
+    @property
+    def plan(self) -> Plan | None:
+        """The plan the next step runs."""
+        return self.scheduler.plan
+
+    @property
+    def plan_fixed(self) -> bool:
+        """Whether the threads were decided by hand (the run loop then does not measure)."""
+        return self.scheduler.fixed
 
     def close(self) -> None:
         if self.prefetcher is not None:
@@ -244,22 +296,14 @@ class Network:
         self.close()
 
     # ---------------------------------------------------------------- timing
-    def _tasks(self):
-        if self.prefetcher is not None:
-            yield from self.prefetcher.tasks
-        for block in self.scheduler.blocks:
-            yield from block.tasks()
-
     def reset_timings(self) -> None:
-        for block in self.scheduler.blocks:
-            block.time_s, block.calls = 0.0, 0
-        for task in self._tasks():
-            if task.group is not None:
-                task.time_s, task.calls = 0.0, 0
+        for task in self.plan.tasks():
+            task.time_s, task.calls = 0.0, 0
 
     def timings(self) -> dict[str, dict]:
+        """Per local group: mean µs per call, calls, total seconds."""
         out = {}
-        for task in self._tasks():
+        for task in self.plan.tasks():
             if task.group is not None:
                 out[task.name] = {"mean_us": round(task.mean_us, 3), "calls": task.calls,
                                   "total_s": round(task.time_s, 6)}
@@ -369,6 +413,16 @@ def _fits(saved, current, grows: bool) -> bool:
     if saved.dtype != current.dtype or saved.ndim != current.ndim:
         return False
     return saved.shape[1:] == current.shape[1:] if grows and saved.ndim else saved.shape == current.shape
+
+
+class _RecorderCall(Observer):
+    """A :class:`~neurosim.record.Recorder` the caller opened and closes, as an observer."""
+
+    def __init__(self, recorder):
+        self.recorder = recorder
+
+    def after_step(self, loop, step):
+        self.recorder.record(step)
 
 
 def _setup_order(spec: NetworkSpec) -> list[str]:

@@ -26,63 +26,42 @@ import time
 import numpy as np
 
 from .errors import BuildError
-from .runtime import GroupTask
+from .plan import open_loop_sources as plan_sources
 
 
 def open_loop_sources(net) -> list[str]:
     """Names of the outer-scale groups whose inputs all come from other such groups."""
-    incoming: dict[str, list] = {name: [] for name in net.groups}
-    for link in net.links:
-        incoming[link.target.name].append(link)
-    chosen: set[str] = set()
-    order = [t.group.name for gen in net.scheduler.outer.generations for t in gen if isinstance(t, GroupTask)]
-    for name in order:  # topological: a group's sources come before it
-        spec = net.spec.groups[name]
-        if spec.scale is not None or spec.every != 1:
-            continue
-        if all(l.source.name in chosen and l.delay == 0 and l.rule is None for l in incoming[name]):
-            chosen.add(name)
-    return [n for n in order if n in chosen]
+    return [t.name for t in plan_sources(net.base_plan, net.links, net.spec.groups)]
 
 
 class Prefetcher:
-    """Runs the open-loop sources of ``net`` on a worker thread, one step ahead.
+    """Runs the open-loop sources of a plan (``tasks``, the prefetch pass's) on a
+    worker thread, one step ahead.
 
     The sources run on the main thread for the first ``CALIBRATION`` steps, which
     measures them; then the worker takes the *stage*: the sources, closed
     upstream, that balance the two threads (the stage's cost against the rest of
     the sources plus the network; :meth:`_balanced_stage`). The other sources stay on
     the main thread, at the start of each step, reading the stage's published
-    outputs like the rest of the network does."""
+    outputs like the rest of the network does. Readers outside the stage are bound
+    to published copies when the stage is chosen (:meth:`_split`)."""
 
     CALIBRATION = (2, 5)   # measure the 3rd-5th steps run (after the first ones' compilation)
 
-    def __init__(self, net):
+    def __init__(self, net, tasks):
         self.net = net
-        names = open_loop_sources(net)
-        rest = [n for n in net.groups if n not in names]
-        self.sources = names if rest else []   # a network of sources only has nothing to overlap
+        self.tasks = list(tasks)
+        self.sources = [t.name for t in self.tasks]
         chosen = set(self.sources)
-        outer = net.scheduler.outer
-        self.tasks = [t for gen in outer.generations for t in gen
-                      if isinstance(t, GroupTask) and t.group.name in chosen]
         self.stage: list = []                  # run on the worker, one step ahead (after calibration)
         self.on_main: list = list(self.tasks)  # run on the main thread at the start of the step
         self.inflight: int | None = None       # the step the worker is computing
         self.ahead = False                     # the sources are one step past the network
-        if not self.tasks:
-            return
-        outer.generations = [g for g in ([t for t in gen if t not in self.tasks] for gen in outer.generations) if g]
-        outer.parallel = [False] * len(outer.generations)
-        if net.scheduler.threads > 1:
-            net.scheduler._calibrated = False   # decide again without the sources
         self._outputs = {id(a): (g.name, k) for g in net.groups.values() if g.name in chosen
                          for k, a in g.out.items()}
-        # published copies: (own array, copy, producing group); recorded source
-        # outputs get one now (the recorder keeps the arrays it is given)
+        # published copies: (own array, copy, producing group), made for the outputs
+        # someone outside the worker reads (observers through Network.read, links at the split)
         self.published: dict[int, tuple[np.ndarray, np.ndarray, str]] = {}
-        net.record_items = [(key, self._copy_of(a) if id(a) in self._outputs else a, every)
-                            for key, a, every in net.record_items]
         self._src_s = [0.0] * len(self.tasks)   # calibration: time of each source
         self._rest_s = 0.0                      # and of the main thread between two steps' sources
         self._t_last: float | None = None
@@ -104,10 +83,10 @@ class Prefetcher:
         return entry[1]
 
     def output(self, group: str, output: str) -> np.ndarray:
-        """A source output as of the network's current step."""
+        """A source output as of the network's current step (a published copy,
+        refreshed at each step barrier)."""
         own = self.net.groups[group].out[output]
-        entry = self.published.get(id(own))
-        return own if entry is None else entry[1]
+        return self._copy_of(own) if id(own) in self._outputs else own
 
     # ------------------------------------------------------------ calibration
     def _split(self) -> None:
@@ -127,9 +106,6 @@ class Prefetcher:
                     link.x = pub
             if link.gate is not None and self._outputs.get(id(link.gate), ("",))[0] in staged:
                 link.gate = self._copy_of(link.gate)
-        for block in net.scheduler.blocks:
-            if block.until is not None and self._outputs.get(id(block.until), ("",))[0] in staged:
-                block.until = self._copy_of(block.until)
 
     MAX_SUBSETS = 12   # sources up to which every upstream-closed subset is tried (else prefixes)
 
@@ -243,7 +219,7 @@ class Prefetcher:
                              "consistent; run without --prefetch to save it")
 
     def close(self) -> None:
-        if self.tasks and self._thread.is_alive():
+        if self._thread.is_alive():
             self.settle()
             self._jobs.put(None)
             self._thread.join(timeout=10)

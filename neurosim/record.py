@@ -75,19 +75,22 @@ class NpyStream:
 class Recorder:
     """Records chosen outputs every ``every`` steps into ``out_dir``."""
 
-    def __init__(self, out_dir: Path, items: list[tuple[str, np.ndarray, int]], chunk: int = 1024):
+    def __init__(self, out_dir: Path, items: list[tuple[str, object, int]], chunk: int = 1024):
         self.out_dir = Path(out_dir)
         self.out_dir.mkdir(parents=True, exist_ok=True)
         self.items = []
         for key, array, every in items:
-            stream = NpyStream(self.out_dir / f"{key}.npy", array.shape, array.dtype, chunk)
+            # an array is read as it is at each recorded step; a function is asked
+            # for it (a state array that a group may reallocate)
+            first = np.asarray(array() if callable(array) else array)
+            stream = NpyStream(self.out_dir / f"{key}.npy", first.shape, first.dtype, chunk)
             steps = NpyStream(self.out_dir / f"{key}.steps.npy", (), np.int64, chunk) if every > 1 else None
             self.items.append((key, array, every, stream, steps))
 
     def record(self, step: int) -> None:
         for _key, array, every, stream, steps in self.items:
             if step % every == 0:
-                stream.append(array)
+                stream.append(array() if callable(array) else array)
                 if steps is not None:
                     steps.append(np.int64(step))
 

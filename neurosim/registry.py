@@ -9,7 +9,6 @@ the engine never scans folders and never imports ``groups`` itself.
 from __future__ import annotations
 
 import logging
-from importlib import import_module
 from importlib.metadata import entry_points
 
 from .errors import NeurosimError, SpecError, did_you_mean
@@ -105,9 +104,7 @@ def load_plugins() -> None:
     if _plugins_loaded:
         return
     _plugins_loaded = True
-    # The engine's own topologies and rules are part of the engine, not plugins.
-    import_module("neurosim.links")
-    import_module("neurosim.learning")
+    # (the engine's own topologies and rules are registered by neurosim/__init__.py)
     for group in ("neurosim.groups", "neurosim.topologies", "neurosim.rules"):
         for ep in entry_points(group=group):
             try:

@@ -11,9 +11,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import __version__, checkpoint
-from .errors import NeurosimError
+from .loop import Progress, Recording, RunLoop
 from .network import Network, build
-from .record import Recorder
 from .spec import NetworkSpec
 
 
@@ -42,51 +41,50 @@ class RunResult:
 def run(spec: NetworkSpec, *, steps: int | None, seed: int = 0, out_dir: Path | None = None,
         threads: int = 1, load_state: Path | None = None, save_state: Path | None = None,
         check_finite: bool = True, progress: bool = False, handle_signals: bool = False,
-        keep_network: bool = False, chunk: int = 1024, prefetch: bool = False) -> RunResult:
+        keep_network: bool = False, chunk: int = 1024, prefetch: bool = False, observers=()) -> RunResult:
+    """Build ``spec``, optionally load a checkpoint, run it through the run loop
+    with a recorder (when ``out_dir``) and ``observers``, write the manifest and
+    save the state (unless the run failed: a failed step may have left groups
+    half-updated, so the saved state is kept intact)."""
     t_start = time.perf_counter()
     net = build(spec, seed=seed, threads=threads, check_finite=check_finite, prefetch=prefetch)
     try:
         if load_state is not None:
             checkpoint.load(net, load_state)
-        start_step = net.step_count
-        recorder = None
-        if out_dir is not None and net.record_items:
-            recorder = Recorder(out_dir, net.record_items, chunk=chunk)
+        obs = list(observers)
+        recording = None
+        items = net.record_items()
+        if out_dir is not None and items:
+            recording = Recording(out_dir, items, chunk=chunk)
+            obs.append(recording)
+        if progress:
+            obs.append(Progress())
         t_build = time.perf_counter() - t_start
-        t0 = time.perf_counter()
-        error: NeurosimError | None = None
-        try:
-            done = net.run(steps, recorder=recorder, progress=progress, handle_signals=handle_signals)
-        except NeurosimError as e:
-            error = e
-            done = net.step_count - start_step
-        elapsed = time.perf_counter() - t0
-        recorded = recorder.close() if recorder is not None else {}
+        outcome = RunLoop(net, steps, obs, handle_signals=handle_signals).run()
         manifest = {
             "network": spec.name, "source": spec.source, "files": list(spec.files),
             "network_hash": spec.hash, "params": spec.params, "seed": seed, "threads": threads,
+            "plan": list(net.plan.passes), "parallel_generations": outcome.parallel,
             "prefetched": [t.group.name for t in net.prefetcher.stage] if net.prefetcher is not None else [],
-            "start_step": start_step, "steps": done, "end_step": net.step_count,
-            "stopped": ("error" if error else "signal" if net.stopped_by_signal else "completed"),
-            "error": str(error) if error else None,
-            "build_s": round(t_build, 4), "run_s": round(elapsed, 4),
-            "steps_per_s": round(done / elapsed, 2) if elapsed > 0 else None,
-            "timings_us": net.timings(), "recordings": recorded, "versions": versions(),
-            "command": sys.argv, "load_state": str(load_state) if load_state else None,
+            "start_step": outcome.start_step, "steps": outcome.steps, "end_step": outcome.end_step,
+            # the sources' end is the end of a complete run
+            "stopped": "completed" if outcome.stopped == "end of data" else outcome.stopped,
+            "error": str(outcome.error) if outcome.error else None,
+            "build_s": round(t_build, 4), "run_s": outcome.run_s, "steps_per_s": outcome.steps_per_s,
+            "timings_us": net.timings(), "recordings": recording.recorded if recording else {},
+            "versions": versions(), "command": sys.argv,
+            "load_state": str(load_state) if load_state else None,
             "save_state": str(save_state) if save_state else None,
             "spec": spec.to_data(),
         }
         if out_dir is not None:
             out_dir.mkdir(parents=True, exist_ok=True)
             (out_dir / "manifest.json").write_text(json.dumps(manifest, indent=1, default=str))
-        # A failed step may have left groups half-updated: keep the saved state intact.
-        if save_state is not None and error is None:
+        if save_state is not None and outcome.error is None:
             checkpoint.save(net, save_state)
-        if error is not None:
-            raise error
-        return RunResult(done, out_dir, manifest, net if keep_network else None)
+        if outcome.error is not None:
+            raise outcome.error
+        return RunResult(outcome.steps, out_dir, manifest, net if keep_network else None)
     finally:
         if not keep_network:
             net.close()
-
-

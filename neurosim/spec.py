@@ -25,7 +25,7 @@ SCHEMA_VERSION = 1
 TOP_KEYS = ("schema_version", "network", "doc", "params", "include", "groups", "links",
             "scales", "record", "placement")
 GROUP_KEYS = ("type", "size", "params", "scale", "every", "doc")
-LINK_KEYS = ("from", "to", "type", "role", "weights", "learning", "delay", "doc")
+LINK_KEYS = ("from", "to", "type", "role", "weights", "learning", "delay", "name", "doc")
 SCALE_KEYS = ("repeat", "until", "doc")
 WEIGHT_INITS = {
     "zeros": {}, "constant": {"value": 1.0}, "uniform": {"low": 0.0, "high": 1.0},
@@ -59,6 +59,7 @@ class LinkSpec:
     learning: dict | None  # {"rule": ..., "gate": "g.out" | None, **rule params}
     delay: int
     mark: Mark | None = field(default=None, compare=False)
+    name: str | None = None   # for `record: [NAME.w]` and `watch`
 
     @property
     def label(self) -> str:
@@ -76,13 +77,24 @@ class ScaleSpec:
 
 @dataclass(frozen=True)
 class RecordSpec:
+    """What to record: a group's output (``kind`` "output", ``output`` None for the
+    main one), a declared state array of a group ("state", ``output`` its name), or
+    the weights of link number ``link`` ("weights", ``group`` the link's name or
+    ``links[N]``)."""
+
     group: str
     output: str | None
     every: int = 1
     mark: Mark | None = field(default=None, compare=False)
+    kind: str = "output"
+    link: int | None = None
 
     @property
     def key(self) -> str:
+        if self.kind == "state":
+            return f"{self.group}.state.{self.output}"
+        if self.kind == "weights":
+            return f"{self.group}.w"
         return self.group + (f".{self.output}" if self.output else "")
 
 
@@ -108,7 +120,8 @@ class NetworkSpec:
                        for n, g in self.groups.items()},
             "links": [{"from": l.source + (f".{l.output}" if l.output else ""), "to": l.target,
                        "type": l.type, "role": l.role, "params": l.params, "weights": l.weights,
-                       "learning": l.learning, "delay": l.delay} for l in self.links],
+                       "learning": l.learning, "delay": l.delay, **({"name": l.name} if l.name else {})}
+                      for l in self.links],
             "scales": {n: {"repeat": s.repeat, "until": ".".join(x for x in s.until if x) if s.until else None}
                        for n, s in self.scales.items()},
             "record": [r.key for r in self.record],
@@ -350,7 +363,7 @@ def _validate(doc: YDict, path: Path, net_overrides: dict, record_override) -> N
     _check_roles(groups, links)
     _check_scales_until(scales, groups)
     _check_cycles(groups, links)
-    rec = _validate_record(doc, groups, record_override)
+    rec = _validate_record(doc, groups, record_override, links)
     placement = _validate_placement(doc, groups)
     return NetworkSpec(name=name, doc=text, source=_display(path), params=params, groups=groups,
                        links=tuple(links), scales=scales, record=tuple(rec), placement=placement,
@@ -495,6 +508,7 @@ def _validate_links(doc: YDict, groups) -> list[LinkSpec]:
     if not isinstance(node, list):
         raise ctx.err(f"expected a list of links, got {node!r}")
     links = []
+    names: dict[str, Any] = {}
     for i, body in enumerate(node):
         lctx = _Ctx(node, i, f"links[{i}]")
         body = _mapping(body, lctx, "a mapping {from: ..., to: ...}")
@@ -536,13 +550,26 @@ def _validate_links(doc: YDict, groups) -> list[LinkSpec]:
                            f"{', '.join(spec_role.topologies)}, not '{topo.type_name}'")
         delay = body.get("delay", 0)
         delay = _positive_int(delay, lctx.child(body, "delay"), minimum=0)
+        lname = body.get("name")
+        if lname is not None:
+            nctx = lctx.child(body, "name")
+            if not isinstance(lname, str) or not _NAME.match(lname):
+                raise nctx.err(f"a link name must be an identifier (a letter or _, then letters, digits, _), "
+                               f"got {lname!r}")
+            if lname in groups:
+                raise nctx.err(f"'{lname}' is already a group name (a link's name must differ from every group's)")
+            if lname in names:
+                raise nctx.err(f"duplicate link name '{lname}' (first at {names[lname]})")
+            if isinstance(body["from"], list):
+                raise nctx.err("a named link has one source (a list in `from:` makes one link per source)")
+            names[lname] = nctx.mark()
         weights = _validate_weights(body.get("weights"), lctx.child(body, "weights"), topo)
         learning = _validate_learning(body.get("learning"), lctx.child(body, "learning"), topo, groups)
         for j, src in enumerate(sources):
             sctx = lctx.child(body, "from") if len(sources) == 1 else _Ctx(body["from"], j, f"links[{i}].from[{j}]")
             g, o = _split_address(src, sctx, groups)
             links.append(LinkSpec(g, o, target, topo.type_name, role, tparams, weights, learning, delay,
-                                  node.mark_of(i)))
+                                  node.mark_of(i), lname))
     return links
 
 
@@ -651,7 +678,40 @@ def _check_cycles(groups, links):
                     f"give one of these links `delay: 1` (feedback reads the previous step)")
 
 
-def _validate_record(doc, groups, override) -> list[RecordSpec]:
+_LINK_INDEX = re.compile(r"^links\[(\d+)\]$")
+
+
+def _record_target(addr, ctx: _Ctx, groups, links) -> tuple:
+    """(group or link label, output or state name, kind, link index) of a record address:
+    ``G``, ``G.OUT``, ``G.state.NAME``, ``LINK.w`` (a link's ``name:``) or ``links[N].w``."""
+    if not isinstance(addr, str):
+        raise ctx.err(f"expected group[.output], group.state.NAME or LINK.w, got {addr!r}")
+    head, _, rest = addr.partition(".")
+    named = {l.name: i for i, l in enumerate(links) if l.name}
+    m = _LINK_INDEX.match(head)
+    if m or head in named:
+        index = int(m.group(1)) if m else named[head]
+        if index >= len(links):
+            raise ctx.err(f"no link {head}: the network has {len(links)} link(s) (links[0] … links[{len(links) - 1}])")
+        if rest != "w":
+            raise ctx.err(f"a link records its weights: write {head}.w (got {addr!r})")
+        return head, "w", "weights", index
+    if head in groups and rest.startswith("state."):
+        name = rest[len("state."):]
+        cls = GROUPS.get(groups[head].type)
+        if name not in cls.state:
+            raise ctx.err(f"group '{head}' ({cls.type_name}) has no state array '{name}'"
+                          f"{did_you_mean(name, cls.state)} (state: {', '.join(cls.state) or 'none'})")
+        return head, name, "state", None
+    if head not in groups:
+        what = "group or link name" if named else "group"
+        raise ctx.err(f"unknown {what} '{head}'{did_you_mean(head, [*groups, *named])}"
+                      + (f" (named links: {', '.join(named)})" if named else ""))
+    g, o = _split_address(addr, ctx, groups)
+    return g, o, "output", None
+
+
+def _validate_record(doc, groups, override, links=()) -> list[RecordSpec]:
     ctx = _Ctx(doc, "record", "record")
     node = doc.get("record", YList())
     items: list[tuple[Any, _Ctx]] = []
@@ -674,12 +734,12 @@ def _validate_record(doc, groups, override) -> list[RecordSpec]:
                 every = _positive_int(opts.get("every", 1), c)
         else:
             addr = v
-        g, o = _split_address(addr, c, groups)
-        key = (g, o)
+        g, o, kind, index = _record_target(addr, c, groups, links)
+        key = (g, o, kind)
         if key in seen:
             continue
         seen.add(key)
-        out.append(RecordSpec(g, o, every, c.mark()))
+        out.append(RecordSpec(g, o, every, c.mark(), kind, index))
     return out
 
 

@@ -34,9 +34,9 @@ class Harness:
             self.group.step()
             for ls in self.links.values():
                 for link in ls:
-                    if link.rule is not None and (not link.rule.uses_mask or self.group._learn_dirty):
+                    if link.rule is not None and (not link.rule.uses_mask or self.group.learning_marked):
                         link.rule.apply(link, 1.0)
-            if self.group._learn_dirty:
+            if self.group.learning_marked:
                 self.group.clear_learning()
             self.group.step_index += 1
         return self
@@ -94,7 +94,7 @@ def drive(cls, params: dict | None = None, inputs: dict[str, list[np.ndarray]] |
                 rcls = RULES.get(rule if isinstance(rule, str) else rule["rule"])
                 rp = {} if isinstance(rule, str) else {k: v for k, v in rule.items() if k != "rule"}
                 link.rule = rcls(ParamValues(resolve_params(rcls.params, rp, lambda k: k).as_dict(), rcls.params))
-                g._masks()
+                g.prepare_learning()
             bound[role].append(link)
     g.inputs = {r: tuple(ls) for r, ls in bound.items()}
     g.init()

@@ -82,7 +82,8 @@ class WhatWhere(Group):
     roles = dict(_ROLES)
     recruits = True
     default_size = 8192
-    state = ("a", "b", "c", "m", "q", "_last_step")
+    state = ("a", "b", "c", "m", "q")
+    state_version = 2   # (1 also saved the step of the last exploration, now the engine's iteration)
     outputs_doc = {"out": "m_j, triplet activities", "count": "number of learned triplets",
                    "learned": "triplet learned or reused at this step (−1: none)"}
 
@@ -93,7 +94,6 @@ class WhatWhere(Group):
         self.c = np.zeros(n, np.int64)
         self.m = np.zeros(n, np.float32)
         self.q = np.zeros(n, np.float32)
-        self._last_step = np.int64(-1)
         self._ones = np.ones(1, np.float32)
         shape = inputs["landmarks"][0].shape
         n_pr = int(shape[-1]) if shape else 1
@@ -141,9 +141,8 @@ class WhatWhere(Group):
 
     def step(self):
         delta = self.p.stm
-        if int(self._last_step) != self.step_index:          # T(t): a new exploration
+        if self.iteration == 0:          # T(t): a new exploration (the first point of a panorama)
             stm_new_exploration(self.m, self.q, self.active, delta)
-            self._last_step = np.int64(self.step_index)
         self.out["learned"][0] = -1
         learn = self.modulation("learn", 0.0) > 0.0
         l = self.x("landmarks")
@@ -224,7 +223,8 @@ class WhatWhereTensor(Group):
         "learn": _ROLES["learn"],
         "valid": _ROLES["valid"],
     }
-    state = ("m", "q", "_last_step")
+    state = ("m", "q")
+    state_version = 2   # (1 also saved the step of the last exploration, now the engine's iteration)
 
     def setup(self, inputs):
         n_l = int(np.prod(inputs["landmarks"][0].shape))
@@ -233,14 +233,12 @@ class WhatWhereTensor(Group):
         self.shape = (n_l, n_t, n_p)
         self.m = np.zeros(self.shape, np.float32)
         self.q = np.zeros(self.shape, np.float32)
-        self._last_step = np.int64(-1)
         return {"out": Port(self.shape)}
 
     def step(self):
         delta = self.p.stm
-        if int(self._last_step) != self.step_index:
+        if self.iteration == 0:          # a new exploration
             stm_new_exploration(self.m.reshape(-1), self.q.reshape(-1), self.m.size, delta)
-            self._last_step = np.int64(self.step_index)
         if self.modulation("valid", 1.0) > 0.0:
             l = self.x("landmarks").reshape(-1)
             th = self.x("azimuth").reshape(-1)

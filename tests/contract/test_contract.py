@@ -186,7 +186,7 @@ def test_rule_changes_only_what_it_should(name, tmp_path):
     x = np.arange(6, dtype=np.float32) / 6
     link = InputLink(type("L", (), {"role": "in", "delay": 0})(), 0, src, "out", tgt, topo, x)
     rule = rcls(ParamValues(resolve_params(rcls.params, {}, lambda k: k).as_dict(), rcls.params))
-    tgt._masks()
+    tgt.prepare_learning()
     tgt.recruit_mask[1] = True
     tgt.learn_mask[1] = True
     before = topo.w.copy()

@@ -287,3 +287,33 @@ def test_async_mode_records_input_age(tmp_path):
     seen = src[src >= 0]
     assert seen.size > 0 and np.all(src[np.argmax(src >= 0):] >= 0) and np.all(np.diff(seen) >= 0)
     assert seen.max() <= 199
+
+
+def test_split_with_threads_and_prefetch_is_bit_identical(tmp_path, single):
+    """The options combine with distribution: every node with --threads 2 --prefetch."""
+    ref_dir, keys = single
+    net = split_file(tmp_path, "two")
+    out = tmp_path / "run"
+    summary = launch(net, load_spec(net), steps=STEPS, seed=4, out_dir=out, save_state=tmp_path / "state",
+                     extra=["--threads", "2", "--prefetch"])
+    assert all(n["stopped"] == "completed" and n["steps"] == STEPS for n in summary["nodes"].values())
+    assert digest(out, keys) == digest(ref_dir / "run", keys)
+    ref = state_arrays([ref_dir / "state"])
+    got = state_arrays(sorted((tmp_path / "state").iterdir()))
+    assert all(np.array_equal(ref[k], got[k]) for k in ref)
+
+
+def test_node_runs_with_prefetch_and_the_nan_check(tmp_path):
+    """`neurosim node NET --node main --prefetch` (a network without placement is
+    one node, main) runs its sources one step ahead and records what `run` records."""
+    from neurosim.cli import main
+    world = ROOT / "networks" / "world_views.yaml"
+    port = free_ports(1)[0]
+    common = ["--steps", "14", "--no-progress", "--record", "camera.image,views.recruited"]
+    assert main(["node", str(world), "--node", "main", "--prefetch", "--out", str(tmp_path / "node"),
+                 "--listen", f"tcp/127.0.0.1:{port}", "--wait-peers", "1", *common]) == 0
+    m = json.loads((tmp_path / "node" / "manifest-main.json").read_text())
+    assert m["stopped"] == "completed" and "prefetch" in m["plan"] and m["prefetched"]
+    assert main(["run", str(world), "--out", str(tmp_path / "run"), *common]) == 0
+    keys = ["camera.image", "views.recruited"]
+    assert digest(tmp_path / "node", keys) == digest(tmp_path / "run", keys)

@@ -13,7 +13,8 @@ def test_tour_runs_with_its_inner_scale():
     with build(spec, seed=0) as net:
         net.run(4)
         assert int(net.groups["ticks"].count) == 0  # wrapped after 5 ticks per step
-        assert net.scheduler.blocks[1].iterations == 20  # 4 steps × 5 iterations (until ticks.done)
+        scale = next(t for t in net.plan.outer.tasks() if t.name == "[scale explore]")
+        assert scale.iterations == 20  # 4 steps × 5 iterations (until ticks.done)
         assert net.groups["protos"].active in range(1, 7)
     text = (ROOT / "README.md").read_text()
     assert (ROOT / "examples" / "tour.yaml").read_text().split("schema_version", 1)[1] in text

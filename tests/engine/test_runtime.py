@@ -148,7 +148,7 @@ def test_calibration_parallelises_only_heavy_generations(tmp_path):
     with _two_branches(tmp_path, 2) as net:
         net.scheduler.min_parallel_us = 0.0
         net.run(5)
-        assert net.scheduler.outer.parallel == [False, True, False]
+        assert net.scheduler.outer.parallel == (False, True, False)
         net.scheduler.min_parallel_us = 1e9
         net.scheduler.calibrate()
         assert not any(net.scheduler.outer.parallel)

@@ -153,7 +153,8 @@ def test_compressed_prph_equals_full_tensor(delta, rho_l):
             arrays["azimuth"][:] = th
             arrays["elevation"][:] = ph
             arrays["learn"][0] = 1.0 if learning else 0.0
-            # one panorama = one outer step: same step_index for all its points
+            # one panorama = one outer step: its points are the iterations of the inner scale
+            comp.group.iteration = tens.group.iteration = i
             comp.group.step()
             tens.group.step()
         comp.group.clear_learning()

@@ -20,8 +20,10 @@ def feed(g, **inputs):
         g.inputs[role][0].x = np.asarray(a)
 
 
-def run(g, step_index=0):
-    """One step at outer step ``step_index``; returns the outputs."""
+def run(g, step_index=0, iteration=0):
+    """One step at outer step ``step_index`` and inner-scale ``iteration`` (as the
+    engine hands them to a group); returns the outputs."""
     g.step_index = step_index
+    g.iteration = iteration
     g.step()
     return g.out

@@ -213,7 +213,7 @@ def test_inner_time_scale_explores_one_point_per_iteration():
     seen = []
     for it in range(n + 2):
         if it:
-            out = run(g, step_index=0)                      # same outer step: next point
+            out = run(g, step_index=0, iteration=it)        # same outer step: next point
         seen.append((tuple(out["point"]), float(out["done"][0]), float(out["point_valid"][0])))
     for it in range(n):
         assert seen[it][0] == tuple(allp[it]) and seen[it][2] == 1.0

@@ -1,0 +1,223 @@
+"""The run loop: the one way a network is stepped over a run, in ``neurosim run``,
+``neurosim node``, ``neurosim launch`` and the Python API (:meth:`Network.run`).
+
+It owns what every mode needs: the number of steps (or the sources' length), stop
+requests (Ctrl-C / SIGTERM, an observer, :meth:`Network.request_stop`), the end of
+data, the first steps' measurement and the threads pass it feeds, and the
+outcome. Everything else sees the run through :class:`Observer` — the recorder,
+the progress bar, a distributed node's progress reports, backpressure and
+control server, a live viewer — called at the step barrier, where no group is
+running.
+"""
+from __future__ import annotations
+
+import signal
+import time
+from dataclasses import dataclass, field
+
+from .errors import BuildError, NeurosimError
+from .group import EndOfData
+from .plan import with_threads
+
+
+class Observer:
+    """Sees a run go by. ``before_step`` may call ``loop.request_stop(reason)``
+    (a control server) or wait (backpressure); ``after_step`` sees the outputs of
+    step ``step`` (the network's ``step_count`` is ``step + 1``). An observer
+    that falls behind must drop what it cannot keep up with: the loop waits for
+    no one but the observers it is given."""
+
+    def start(self, loop: "RunLoop") -> None:
+        pass
+
+    def before_step(self, loop: "RunLoop", step: int) -> None:
+        pass
+
+    def after_step(self, loop: "RunLoop", step: int) -> None:
+        pass
+
+    def end(self, loop: "RunLoop", outcome: "Outcome") -> None:
+        pass
+
+
+@dataclass
+class Outcome:
+    """How a run ended. ``stopped``: completed, end of data, signal, stopped by
+    request, or error (``error`` then holds it)."""
+
+    steps: int
+    start_step: int
+    end_step: int
+    stopped: str
+    error: NeurosimError | None = None
+    run_s: float = 0.0
+    steady_steps_per_s: float | None = None
+    parallel: list[str] = field(default_factory=list)
+
+    @property
+    def steps_per_s(self) -> float | None:
+        return round(self.steps / self.run_s, 2) if self.run_s > 0 else None
+
+
+class Progress(Observer):
+    """A tqdm progress bar (on stderr)."""
+
+    def __init__(self, desc: str | None = None):
+        self.desc = desc
+        self.bar = None
+
+    def start(self, loop):
+        from tqdm import tqdm
+        self.bar = tqdm(total=loop.steps, unit="step", dynamic_ncols=True, mininterval=0.5, leave=False,
+                        desc=self.desc)
+
+    def after_step(self, loop, step):
+        self.bar.update(1)
+
+    def end(self, loop, outcome):
+        if self.bar is not None:
+            self.bar.close()
+
+
+class Recording(Observer):
+    """Streams the network's record items (or ``items``) to a run directory."""
+
+    def __init__(self, out_dir, items, chunk: int = 1024):
+        self.out_dir, self.items, self.chunk = out_dir, items, chunk
+        self.recorder = None
+        self.recorded: dict = {}
+
+    def start(self, loop):
+        from .record import Recorder
+        self.recorder = Recorder(self.out_dir, self.items, chunk=self.chunk)
+
+    def after_step(self, loop, step):
+        self.recorder.record(step)
+
+    def end(self, loop, outcome):
+        if self.recorder is not None:
+            self.recorded = self.recorder.close()
+
+
+class _Call(Observer):
+    """``on_step(network)`` after every step (the Python API's callback)."""
+
+    def __init__(self, fn):
+        self.fn = fn
+
+    def after_step(self, loop, step):
+        self.fn(loop.net)
+
+
+class RunLoop:
+    """Steps ``net`` for ``steps`` outer steps (``None``: until its sources end)."""
+
+    #: Steps run before measuring (the first ones compile numba kernels), and the
+    #: steps measured before the threads pass decides which generations run in
+    #: parallel. Counted from the run's own first step, also after a resume.
+    WARMUP, MEASURE = 2, 3
+
+    def __init__(self, net, steps: int | None, observers=(), handle_signals: bool = False):
+        self.net = net
+        if steps is None:
+            steps = net.default_steps()
+            if steps is None:
+                raise BuildError("the network has no finite source: give --steps N")
+        if steps < 0:
+            raise BuildError(f"--steps {steps}: expected a number of steps ≥ 0")
+        self.steps = int(steps)
+        self.observers = list(observers)
+        self.handle_signals = handle_signals
+        self.stop_reason: str | None = None
+
+    def request_stop(self, reason: str = "stopped by request") -> None:
+        """Stop after the step being computed (the first request's reason is kept)."""
+        if self.stop_reason is None:
+            self.stop_reason = reason
+
+    def _on_signal(self, signum, frame):
+        self.request_stop("signal")
+        self.net.request_stop()
+
+    def run(self) -> Outcome:
+        net = self.net
+        pf = net.prefetcher
+        old = {}
+        if self.handle_signals:
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                old[sig] = signal.signal(sig, self._on_signal)
+        start = net.step_count
+        done, stopped, error = 0, "completed", None
+        t0 = time.perf_counter()
+        t1 = None
+        started = []
+        try:
+            for ob in self.observers:
+                ob.start(self)
+                started.append(ob)
+            for i in range(self.steps):
+                if net.stop_requested:
+                    self.request_stop("signal" if net.stopped_by_signal else "stopped by request")
+                for ob in self.observers:
+                    ob.before_step(self, net.step_count)
+                # a step whose sources are already computing is finished, not dropped
+                if self.stop_reason is not None and (pf is None or pf.inflight is None):
+                    stopped = self.stop_reason
+                    break
+                self._measure(net)
+                try:
+                    net.step(_ahead=pf is not None and i + 1 < self.steps and self.stop_reason is None
+                             and not net.stop_requested)
+                except EndOfData:
+                    stopped = "end of data"
+                    break
+                done += 1
+                if done == 1:
+                    t1 = time.perf_counter()   # after the first step (compilation, peers' first message)
+                self._calibrate(net)
+                for ob in self.observers:
+                    ob.after_step(self, net.step_count - 1)
+        except NeurosimError as e:
+            stopped, error = "error", e
+        finally:
+            if pf is not None:
+                pf.settle()
+            for sig, h in old.items():
+                signal.signal(sig, h)
+        elapsed = time.perf_counter() - t0
+        outcome = Outcome(done, start, net.step_count, stopped, error, round(elapsed, 4),
+                          round((done - 1) / (time.perf_counter() - t1), 2) if t1 is not None and done > 1
+                          and time.perf_counter() > t1 else None, net.plan.parallel_generations())
+        end_error = None
+        for ob in started:
+            try:
+                ob.end(self, outcome)
+            except NeurosimError as e:   # (an observer that cannot finish, e.g. a full disk)
+                end_error = end_error or e
+        if end_error is not None and outcome.error is None:
+            outcome.error, outcome.stopped = end_error, "error"
+        return outcome
+
+
+    # The threads pass is applied once per network, on the steps it has run since
+    # it was built (not its step number: a resumed run measures its own steps).
+    def _measure(self, net) -> None:
+        if net.steps_taken == self.WARMUP and net.scheduler.threads > 1 and not net.plan_fixed:
+            net.calibration = {t.name: (t.time_s, t.calls) for t in net.plan.tasks()}
+
+    def _calibrate(self, net) -> None:
+        if net.calibration is not None and net.steps_taken == self.WARMUP + self.MEASURE:
+            if not net.plan_fixed:
+                net.use_plan(with_threads(net.plan, net.scheduler.threads, _measured(net, net.calibration),
+                                          net.scheduler.min_parallel_us))
+            net.calibration = None
+
+
+def _measured(net, snapshot) -> dict[str, float]:
+    """Mean µs per call of each task since ``snapshot`` (the measured steps)."""
+    out = {}
+    for t in net.plan.tasks():
+        s0, c0 = snapshot.get(t.name, (0.0, 0))
+        if t.calls > c0:
+            out[t.name] = 1e6 * (t.time_s - s0) / (t.calls - c0)
+    return out
