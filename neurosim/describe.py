@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import inspect
+import re
 from pathlib import Path
 
 from .errors import SpecError
@@ -10,6 +11,8 @@ from .loop import RunLoop
 from .plan import ScaleTask
 from .params import REQUIRED
 from .registry import GROUPS, RULES, TOPOLOGIES
+
+_PLACEHOLDER = re.compile(r"\{\w+\}")
 
 FAMILY_COLOURS = {
     "io": "#8dd3c7", "vision": "#ffffb3", "place": "#bebada", "ratslam": "#fb8072",
@@ -58,6 +61,10 @@ def _describe(reg, cls, full: bool) -> str:
     if cls.params:
         lines.append("   params:")
         lines += _param_lines(cls.params)
+    rules = getattr(cls, "constraints", ())
+    if rules:
+        lines.append("   rules (checked when the file is read):")
+        lines += ["    " + _PLACEHOLDER.sub("…", r.message) for r in rules]
     if reg is GROUPS:
         if cls.roles:
             lines.append("   inputs:")

@@ -102,6 +102,8 @@ class Group:
     type_name: ClassVar[str] = ""
     #: Declared parameters (name → :class:`Param`).
     params: ClassVar[dict[str, Param]] = {}
+    #: Rules between parameters (:class:`~neurosim.params.Constraint`), checked at spec time.
+    constraints: ClassVar[tuple] = ()
     #: Declared input roles (name → :class:`Input`); bound links are in ``self.inputs``.
     roles: ClassVar[dict[str, Input]] = {}
     #: Neuron shape when the YAML gives no ``size`` (``None``: derived in setup).

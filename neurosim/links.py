@@ -271,6 +271,14 @@ class Modulation(Topology):
         return self.p.gain * float(x.flat[0])
 
 
+def read_only(array: np.ndarray) -> np.ndarray:
+    """A view of ``array`` that its reader cannot write: a group sees another
+    group's outputs (and the delay buffers) read-only; only the owner writes."""
+    view = array.view()
+    view.flags.writeable = False
+    return view
+
+
 class InputLink:
     """A link as its target group sees it: the source activity at the link's delay
     (``x``), the weights (``w``) and the projection helpers."""
@@ -293,7 +301,7 @@ class InputLink:
         self._src_array = src_array
         # delay d ≥ 1: a chain of d copies, [0] = t−1 … [d−1] = t−d; x is the last.
         self._history = [np.zeros_like(src_array) for _ in range(spec.delay)]
-        self.x = self._history[-1] if self._history else src_array
+        self.x = read_only(self._history[-1] if self._history else src_array)
 
     @property
     def w(self):

@@ -176,6 +176,23 @@ def _coerce_type(value: Any, typ: type, decl: Param) -> Any:
     raise TypeError(f"unsupported parameter type {typ!r}")
 
 
+@dataclass(frozen=True)
+class Constraint:
+    """A rule between a type's parameters, declared with them and checked when the
+    network file is read (the error names the first parameter's file:line):
+    ``test(p)`` on the resolved values (``p.k_min``…), ``message`` formatted with
+    them, e.g. ``Constraint(("k_min", "k_max"), lambda p: p.k_min <= p.k_max,
+    "k_min ({k_min}) must not exceed k_max ({k_max})")``."""
+
+    names: tuple[str, ...]
+    test: Any
+    message: str
+
+    def violated(self, p: "ParamValues") -> str | None:
+        """The message if ``p`` breaks the rule, else None."""
+        return None if self.test(p) else self.message.format(**p.as_dict())
+
+
 class ParamValues:
     """Resolved, read-only parameter values of one component (``group.p.alpha``).
 

@@ -26,6 +26,7 @@ import time
 import numpy as np
 
 from .errors import BuildError
+from .links import read_only
 from .plan import open_loop_sources as plan_sources
 
 
@@ -103,7 +104,7 @@ class Prefetcher:
                 pub = self._copy_of(link._src_array)
                 link._src_array = pub
                 if not link.delay:
-                    link.x = pub
+                    link.x = read_only(pub)
             if link.gate is not None and self._outputs.get(id(link.gate), ("",))[0] in staged:
                 link.gate = self._copy_of(link.gate)
 

@@ -476,6 +476,12 @@ def _validate_groups(doc: YDict, scales) -> dict[str, GroupSpec]:
         pnode = _mapping(body.get("params"), gctx.child(body, "params"), "a mapping of parameters")
         pc = gctx.child(body, "params")
         resolved = resolve_params(cls.params, dict(pnode), pc.where(pnode))
+        for rule in cls.constraints:
+            problem = rule.violated(resolved)
+            if problem is not None:
+                first = next((k for k in rule.names if k in pnode), None)
+                where = pc.child(pnode, first) if first is not None else pc.child(pnode, rule.names[0])
+                raise where.err(f"{problem} ({cls.type_name})")
         scale = body.get("scale")
         if scale is not None and not isinstance(scale, str):
             raise gctx.child(body, "scale").err(f"expected the name of a scale, got {scale!r}")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim import BuildError, Constraint, Group, Input, Param, Port, register_group
 
 from .mcn import MinicolumnNetwork
 
@@ -56,14 +56,16 @@ class Minicolumns(Group):
         "layout": Param("grouped", str, choices=("grouped", "bitset"),
                         doc="feed-forward storage: masks over each creation group's union with the pruned "
                             "overlap, or one input-space bitset per column (same results)"),
-        "threads": Param(1, int, low=1, doc="threads of the grouped overlap (numba prange; same results; "
-                                            "2 threads: 1.7× at 5,000 frames)"),
+        "threads": Param(1, int, low=1, doc="threads of the grouped overlap (numba prange over chunks of "
+                                            "column groups; same results)"),
         "learn": Param(True, bool, runtime=True, doc="create columns and connections (false: inference only)"),
     }
     roles = {
         "in": Input(required=True, dtype="bool", doc="binary input I (e.g. vision.slsbh)"),
         "gcn": Input(dtype="bool", doc="binary GCN code I_GCN (entorhinal.grid_cells.code), with PSICs"),
     }
+    constraints = (Constraint(("k_min", "k_max"), lambda p: p.k_min <= p.k_max,
+                              "k_min ({k_min}) must not exceed k_max ({k_max})"),)
     main_output = "winners"
     parallel_safe = True
     state = MinicolumnNetwork.STATE
@@ -72,8 +74,6 @@ class Minicolumns(Group):
     def setup(self, inputs):
         p = self.p
         what = f"group '{self.name}' (neocortex.minicolumns)"
-        if p.k_min > p.k_max:
-            raise BuildError(f"{what}: k_min ({p.k_min}) must not exceed k_max ({p.k_max})")
         n_in = int(np.prod(inputs["in"][0].shape))
         n_gcn = 0
         if p.prediction == "sensory":

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim import Constraint, Group, Input, Param, Port, register_group
 
 from .kernels import preferred_directions, ring_kernel
 
@@ -49,11 +49,10 @@ class DirectionCells(Group):
         "valid": Input(topologies=("modulation",), doc="≤ 0: no focus point (the group is silent)"),
     }
     default_size = 90
+    constraints = (Constraint(("range",), lambda p: p.range[1] > p.range[0], "range {range} must have lo < hi"),)
 
     def setup(self, inputs):
         lo, hi = (math.radians(v) for v in self.p.range)
-        if not hi > lo:
-            raise BuildError(f"group '{self.name}': range {self.p.range} must have lo < hi")
         n = self.n
         self._lo, self._hi = lo, hi
         self._pref = preferred_directions(n, lo, hi, self.p.wrap)

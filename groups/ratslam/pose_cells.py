@@ -32,7 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
-from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim import Constraint, Group, Input, Param, Port, register_group
 
 TWO_PI = 2.0 * math.pi
 
@@ -689,6 +689,10 @@ class PoseCells(Group):
                                doc="active view template id (ratslam.view_cells.id; < 0: none)"),
              "rel_rad": Input(required=False, size=1, dtype="float",
                               doc="heading offset of the view match (ratslam.view_cells.rel_rad)")}
+    constraints = tuple(rule for k in ("e_dim", "i_dim") for rule in (
+        Constraint((k,), lambda p, k=k: p[k] % 2 == 1, f"{k} = {{{k}}} must be odd"),
+        Constraint((k,), lambda p, k=k: p[k] // 2 <= PAD,
+                   f"{k} = {{{k}}} is wider than {2 * PAD + 1} cells, the widest kernel the attractor handles")))
     state = ("cells", "vt_pose", "vt_decay", "n_vt", "current_vt", "best")
     main_output = "out"
     outputs_doc = {"out": "pose-cell activity P (x, y, θ), Σ = 1", "pose": "best pose (x̂, ŷ, θ̂) in cells",
@@ -696,12 +700,6 @@ class PoseCells(Group):
 
     def setup(self, inputs):
         p = self.p
-        for k in ("e_dim", "i_dim"):
-            if p[k] % 2 == 0:
-                raise BuildError(f"group '{self.name}' (ratslam.pose_cells): {k} = {p[k]} must be odd")
-            if p[k] // 2 > PAD:
-                raise BuildError(f"group '{self.name}' (ratslam.pose_cells): {k} = {p[k]} is wider than "
-                                 f"{2 * PAD + 1} cells, the widest kernel the attractor handles")
         dims = (p.dim_xy, p.dim_xy, p.dim_th)
         self.shape = dims
         self._we = gaussian_1d(p.e_dim, p.e_var)

@@ -29,7 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
-from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim import BuildError, Constraint, Group, Input, Param, Port, register_group
 
 # ----------------------------------------------------------------------------- sampling table
 
@@ -260,13 +260,12 @@ class _LogPolarBase(Group):
         "points": Input(required=True, ndim=(1, 2), dtype="number",
                         doc="focus point (x, y) as (2,), or a batch (N, 2); negative = no point"),
     }
+    constraints = (Constraint(("r_small", "radius"), lambda p: p.r_small < p.radius,
+                              "r_small={r_small} must be smaller than radius={radius}"),)
     flat = False
 
     def setup(self, inputs):
         p = self.p
-        if not p.r_small < p.radius:
-            raise BuildError(f"group '{self.name}': r_small={p.r_small} must be smaller than "
-                             f"radius={p.radius}")
         h, w = inputs["image"][0].shape
         pshape = inputs["points"][0].shape
         if pshape is None or not (tuple(pshape) == (2,) or (len(pshape) == 2 and pshape[1] == 2)):

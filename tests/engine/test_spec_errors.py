@@ -276,3 +276,28 @@ def test_size_a_type_honours_is_kept(tmp_path):
     net = build(load_spec(write(tmp_path, BASE.replace("size: 10", "size: [2, 5]"))))
     with net:
         assert net.groups["protos"].shape == (2, 5)
+
+
+def test_cross_parameter_rules_are_checked_when_the_file_is_read(tmp_path):
+    """Rules between parameters are declared with them and checked at spec time,
+    naming the parameter's line (not found later by setup)."""
+    p = write(tmp_path, """
+    network: r
+    groups:
+      code: {type: basic.constant, size: 64}
+      mcn:
+        type: neocortex.minicolumns
+        params: {k_max: 10,
+                 k_min: 20}
+    """)
+    with pytest.raises(SpecError) as e:
+        load_spec(p)
+    assert str(e.value) == (f"{p}:7 groups.mcn.params.k_min: k_min (20) must not exceed k_max (10) "
+                            f"(neocortex.minicolumns)")
+    p = write(tmp_path, """
+    network: r
+    groups:
+      pose: {type: ratslam.pose_cells, params: {i_dim: 4}}
+    """)
+    with pytest.raises(SpecError, match=r":3 groups.pose.params.i_dim: i_dim = 4 must be odd \(ratslam.pose_cells\)"):
+        load_spec(p)
