@@ -13,7 +13,7 @@ import os
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 from .errors import BuildError, NeurosimError, SimulationError, SpecError, TransportError
-from .group import EndOfData, Group, Input, InputInfo, Port
+from .group import EndOfData, Group, Input, InputInfo, Output, Port
 from .params import Constraint, Param, ParamValues
 from .registry import GROUPS, RULES, TOPOLOGIES, register_group, register_rule, register_topology
 
@@ -25,7 +25,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "BuildError", "NeurosimError", "SimulationError", "SpecError", "TransportError",
-    "EndOfData", "Group", "Input", "InputInfo", "Port", "Param", "ParamValues", "Constraint",
+    "EndOfData", "Group", "Input", "InputInfo", "Output", "Port", "Param", "ParamValues", "Constraint",
     "GROUPS", "RULES", "TOPOLOGIES", "register_group", "register_rule", "register_topology",
     "__version__",
 ]

@@ -73,7 +73,8 @@ def _describe(reg, cls, full: bool) -> str:
                                               "several links" if d.multiple else "") if f)
                 topo = f", link types {', '.join(d.topologies)}" if d.topologies else ""
                 lines.append(f"    {r} ({flags}{topo})" + (f" — {d.doc}" if d.doc else ""))
-        outs = getattr(cls, "outputs_doc", None) or {}
+        lines += _memory_lines(cls)
+        outs = cls.output_docs()
         ports = _example_ports(cls) if full else {}
         names = list(dict.fromkeys([*ports, *outs]))
         if names:
@@ -82,6 +83,23 @@ def _describe(reg, cls, full: bool) -> str:
                 shape = f" {ports[k].dtype}{list(ports[k].shape)}" if k in ports else ""
                 lines.append(f"    {k}{shape}" + (f" — {outs[k]}" if k in outs else ""))
     return "\n".join(lines)
+
+
+def _memory_lines(cls) -> list[str]:
+    """Where a group type's learning lives: on its incoming links' rules, in its
+    own declared state, or nowhere."""
+    learnable = [r for r, d in cls.roles.items()
+                 if d.topologies is None or any(TOPOLOGIES.get(t).learnable for t in d.topologies)]
+    lines = []
+    if cls.memory:
+        lines.append(f"    in its own state ({', '.join(cls.state)}): {cls.memory}")
+    elif cls.recruits and learnable:
+        lines.append(f"    on the weights of its incoming links ({', '.join(learnable)}), by their rule "
+                     f"(one_shot, …); the group decides which neuron learns (recruit)")
+    if cls.state and not cls.memory:
+        grows = f"; growing: {', '.join(cls.growing)}" if cls.growing else ""
+        lines.append(f"    state (checkpoints; record GROUP.state.NAME): {', '.join(cls.state)}{grows}")
+    return ["   memory:", *lines] if lines else []
 
 
 def _example_ports(cls) -> dict:

@@ -234,6 +234,7 @@ class _NodeRunner:
         self.source_step: dict[str, int] = {}
         self.out_dir = out_dir
         self.plan = node_plan(net, self.node, prefetch=opts.prefetch, fabric=fabric, runner=self)
+        self.start_step = net.step_count
 
     # -------------------------------------------------------------- waiting
     def wait_message(self, box, array, step, it, peer):
@@ -332,6 +333,10 @@ class _NodeRunner:
             return
         f = self.fabric
         limit = step - self.window
+        # the peers start where this node starts (a resumed run: at the checkpoint's
+        # step), and have not reported yet: the first window needs no wait
+        if limit < self.start_step:
+            return
         # fast path without the lock: progress values only grow, a stale read only delays
         if all(f.progress[c] >= limit for c in self.consumers):
             return

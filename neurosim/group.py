@@ -62,6 +62,21 @@ class Port:
 
 
 @dataclass(frozen=True)
+class Output:
+    """An output as a group type declares it on its class: documentation, dtype
+    and unit, without building anything (``neurosim list``, checks); its shape is
+    the :class:`Port` that :meth:`Group.setup` returns. ``optional``: only some
+    configurations have it (e.g. an output fed only when a role is linked)."""
+
+    doc: str = ""
+    dtype: Any = np.float32
+    optional: bool = False
+
+    def __post_init__(self):
+        object.__setattr__(self, "dtype", np.dtype(self.dtype))
+
+
+@dataclass(frozen=True)
 class Input:
     """A role through which links feed a group.
 
@@ -121,12 +136,18 @@ class Group:
     state_version: ClassVar[int] = 1
     #: Whether the group recruits neurons over a preallocated capacity.
     recruits: ClassVar[bool] = False
+    #: Where the type's learned memory lives and why, when it is the group's own
+    #: state rather than the weights of an incoming link (``neurosim list`` says it).
+    memory: ClassVar[str] = ""
     #: Whether it is worth running this group on a worker thread (its kernels
     #: release the GIL). Python-heavy groups set False.
     parallel_safe: ClassVar[bool] = True
     #: The output read by a link that names only the group.
     main_output: ClassVar[str] = "out"
-    #: One line of documentation per output, for ``neurosim list``.
+    #: The outputs the type declares (name → :class:`Output`); ``setup`` returns
+    #: their shapes. Empty: the type has not declared them (its ``setup`` alone says).
+    outputs: ClassVar[dict[str, Output]] = {}
+    #: (Older form: one line of documentation per output; prefer :attr:`outputs`.)
     outputs_doc: ClassVar[dict[str, str]] = {}
 
     def __init__(self, name: str, p: ParamValues, shape: tuple[int, ...] | None,
@@ -143,6 +164,28 @@ class Group:
         self.learn_mask: np.ndarray | None = None     # neurons learning this tick
         self.recruit_mask: np.ndarray | None = None   # neurons recruited this tick
         self._learn_dirty = False
+
+    @classmethod
+    def check_ports(cls, ports: dict[str, Port]) -> str | None:
+        """What is wrong with the ports ``setup`` returned against the declared
+        :attr:`outputs` (None: they agree, or nothing is declared)."""
+        decl = cls.outputs
+        if not decl:
+            return None
+        extra = [k for k in ports if k not in decl]
+        missing = [k for k, o in decl.items() if not o.optional and k not in ports]
+        wrong = [f"'{k}' is {ports[k].dtype}, declared {decl[k].dtype}" for k in ports
+                 if k in decl and ports[k].dtype != decl[k].dtype]
+        problems = ([f"undeclared output(s) {', '.join(extra)}"] if extra else []) + \
+                   ([f"declared output(s) {', '.join(missing)} not set up"] if missing else []) + wrong
+        return "; ".join(problems) or None
+
+    @classmethod
+    def output_docs(cls) -> dict[str, str]:
+        """One line of documentation per output, from the declarations."""
+        if cls.outputs:
+            return {k: o.doc for k, o in cls.outputs.items()}
+        return dict(cls.outputs_doc)
 
     # ------------------------------------------------------------------ build
     @property

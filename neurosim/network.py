@@ -125,6 +125,10 @@ class Network:
             if not isinstance(out, dict) or not out or not all(isinstance(v, Port) for v in out.values()):
                 raise BuildError(f"groups.{name} ({gs.type}): setup() must return a non-empty "
                                  f"dict of output name → Port, got {out!r}")
+            problem = cls.check_ports(out)
+            if problem:   # the type's own bug, not the user's: say so
+                raise BuildError(f"groups.{name} ({gs.type}): setup() disagrees with the type's declared "
+                                 f"outputs: {problem}")
             if g.shape is None:
                 main = out.get(cls.main_output) or next(iter(out.values()))
                 g.shape = main.shape

@@ -12,6 +12,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from .errors import BuildError
 from .group import Group, InputInfo, Port
 from .links import InputLink
 from .network import group_rng
@@ -74,6 +75,9 @@ def drive(cls, params: dict | None = None, inputs: dict[str, list[np.ndarray]] |
         for j, a in enumerate(arrays):
             infos[role].append(InputInfo(f"src_{role}_{j}", a.shape, a.dtype, ltype))
     ports = g.setup(infos)
+    problem = cls.check_ports(ports)
+    if problem:
+        raise BuildError(f"{cls.type_name}: setup() disagrees with the type's declared outputs: {problem}")
     if g.shape is None:
         g.shape = (ports.get(cls.main_output) or next(iter(ports.values()))).shape
     g.out = {k: np.zeros(v.shape, v.dtype) for k, v in ports.items()}

@@ -175,16 +175,13 @@ def rss():
         if line.startswith('VmRSS:'):
             return int(line.split()[1]) / 1024
 samples = {}
-import neurosim.network as nw
-orig = nw.Network.run
-def run(self, steps_, **kw):
-    def on_step(n):
-        if n.step_count in (steps // 10, steps):
-            samples[n.step_count] = rss()
-    return orig(self, steps_, on_step=on_step, **{k: v for k, v in kw.items() if k != 'on_step'})
-nw.Network.run = run
+from neurosim.loop import Observer
+class RSS(Observer):
+    def after_step(self, loop, step):
+        if step + 1 in (steps // 10, steps):
+            samples[step + 1] = rss()
 t0 = time.perf_counter()
-res = session.run(load_spec(net_file), steps=steps, out_dir=out)
+res = session.run(load_spec(net_file), steps=steps, out_dir=out, observers=[RSS()])
 dt = time.perf_counter() - t0
 size = sum(p.stat().st_size for p in out.glob('*.npy'))
 print(json.dumps({"mb": size / 1e6, "s": dt, "run_s": res.manifest["run_s"], "rss": samples,

@@ -317,3 +317,23 @@ def test_node_runs_with_prefetch_and_the_nan_check(tmp_path):
     assert main(["run", str(world), "--out", str(tmp_path / "run"), *common]) == 0
     keys = ["camera.image", "views.recruited"]
     assert digest(tmp_path / "node", keys) == digest(tmp_path / "run", keys)
+
+
+def test_distributed_resume_equals_the_uninterrupted_run(tmp_path, single):
+    """launch N steps → save (each node its part) → launch --load-state M steps
+    gives the recordings of the single-process N + M run (and never deadlocks:
+    the peers start at the checkpoint's step)."""
+    ref_dir, keys = single
+    net = split_file(tmp_path, "two")
+    first, second = 90, STEPS - 90
+    launch(net, load_spec(net), steps=first, seed=4, out_dir=tmp_path / "a", save_state=tmp_path / "s")
+    summary = launch(net, load_spec(net), steps=second, seed=4, out_dir=tmp_path / "b",
+                     load_state=tmp_path / "s", save_state=tmp_path / "s2")
+    assert all(n["stopped"] == "completed" and n["steps"] == second for n in summary["nodes"].values())
+    for k in keys:
+        whole = np.load(ref_dir / "run" / f"{k}.npy")
+        parts = np.concatenate([np.load(tmp_path / "a" / f"{k}.npy"), np.load(tmp_path / "b" / f"{k}.npy")])
+        assert np.array_equal(whole, parts), k
+    ref = state_arrays([ref_dir / "state"])
+    got = state_arrays(sorted((tmp_path / "s2").iterdir()))
+    assert ref.keys() == got.keys() and all(np.array_equal(ref[k], got[k]) for k in ref)
