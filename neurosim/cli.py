@@ -225,8 +225,10 @@ def cmd_ctl(args):
 
 def cmd_watch(args):
     from .control import watch
+    from .spec import parse_address
     spec = _load(args)
-    group = args.output.partition(".")[0]
+    r = parse_address(args.output, spec, f"watch {args.output}")   # an output, LINK.w or G.state.NAME
+    group = spec.links[r.link].target if r.kind == "weights" else r.group
     node = _node_for(spec, group, args.node)
     watch(_prefix(spec, args.run), node, args.output, args.connect or [], args.zenoh_config,
           count=args.count, timeout=args.timeout)

@@ -92,17 +92,14 @@ class ControlServer:
             return {"group": g, "name": name, "value": p[name]}
         if command == "watch":
             addr = args.get("output", "")
-            g, _, o = addr.partition(".")
-            if g not in self.local:
-                raise NeurosimError(f"group {g!r} does not run on node '{self.node}'")
-            group = self.net.groups[g]
-            o = o or group.main_output
-            if o not in group.out:
-                raise NeurosimError(f"group '{g}' has no output '{o}' (outputs: {', '.join(group.out)})")
-            key = f"{self.prefix}/_watch/{g}/{o}"
+            # an output, a link's weights (LINK.w) or a declared state array (G.state.NAME)
+            name, owner, arr = self.net.observable(addr, f"watch {addr}")
+            if owner not in self.local:
+                raise NeurosimError(f"{name}: group {owner!r} does not run on node '{self.node}'")
+            arr = arr() if callable(arr) else arr   # (a prefetched source's published copy: as of this step)
+            key = f"{self.prefix}/_watch/" + name.replace(".", "/").replace("[", "_").replace("]", "")
             if key not in self.watched:
-                self.watched[key] = (self.session.declare_publisher(key), Encoder(group.out[o]))
-            arr = group.out[o]
+                self.watched[key] = (self.session.declare_publisher(key), Encoder(arr))
             return {"key": key, "dtype": str(arr.dtype), "shape": list(arr.shape)}
         raise NeurosimError(f"unknown command {command!r} (one of: {', '.join(COMMANDS)})")
 

@@ -218,18 +218,31 @@ class Network:
         for key, owner, what, every in self.record_targets:
             if only is not None and owner not in only:
                 continue
+            items.append((key, self._reader(owner, what), every))
             g = self.groups[owner]
-            if what.startswith("weights:"):
-                items.append((key, self.links[int(what.split(":")[1])].topology.w, every))
-            elif what.startswith("state:"):
-                name = what.split(":", 1)[1]
-                items.append((key, lambda g=g, name=name: g.state_array(name), every))
-            else:
-                items.append((key, self.read(owner, what), every))
-                continue
-            if type(g).recruits:
+            if what.partition(":")[0] in ("weights", "state") and type(g).recruits:
                 items.append((f"{key}.used", lambda g=g: np.asarray(g.active, np.int64), every))
         return items
+
+    def _reader(self, owner: str, what: str):
+        """The array (or the function giving it) of one record target."""
+        kind, _, name = what.partition(":")
+        if kind == "weights":
+            return self.links[int(name)].topology.w
+        if kind == "state":
+            g = self.groups[owner]
+            return lambda: g.state_array(name)
+        return self.read(owner, what)
+
+    def observable(self, address: str, where: str = "") -> tuple[str, str, object]:
+        """(key, owning group, array or function giving it) of a record address, for
+        watching a running network (``neurosim watch``): outputs, ``LINK.w``,
+        ``G.state.NAME``. A mistake raises with ``where`` as its place."""
+        from .spec import parse_address
+        r = parse_address(address, self.spec, where)
+        ports = {n: {k: Port(a.shape, a.dtype) for k, a in g.out.items()} for n, g in self.groups.items()}
+        key, owner, what, _every = self._record_target(r, ports)
+        return key, owner, self._reader(owner, what)
 
     # ------------------------------------------------------------------- run
     def step(self, *, _ahead: bool = False) -> None:

@@ -19,7 +19,7 @@ import networkx as nx
 from .errors import SpecError, did_you_mean
 from .params import resolve_params
 from .registry import GROUPS, RULES, TOPOLOGIES
-from .yamlio import Mark, YDict, YList, load_yaml, parse_scalar
+from .yamlio import Mark, YDict, YList, load_yaml
 
 SCHEMA_VERSION = 1
 TOP_KEYS = ("schema_version", "network", "doc", "params", "include", "groups", "links",
@@ -715,6 +715,13 @@ def _record_target(addr, ctx: _Ctx, groups, links) -> tuple:
                       + (f" (named links: {', '.join(named)})" if named else ""))
     g, o = _split_address(addr, ctx, groups)
     return g, o, "output", None
+
+
+def parse_address(address: str, spec: "NetworkSpec", where: str = "") -> RecordSpec:
+    """A record/watch address (``G``, ``G.OUT``, ``G.state.NAME``, ``LINK.w``,
+    ``links[N].w``) of ``spec``, checked; ``where`` prefixes an error."""
+    g, o, kind, index = _record_target(address, _Ctx(None, None, where or address), spec.groups, spec.links)
+    return RecordSpec(g, o, 1, None, kind, index)
 
 
 def _validate_record(doc, groups, override, links=()) -> list[RecordSpec]:

@@ -262,6 +262,11 @@ def test_control_and_watch_a_running_node(tmp_path):
         seen = []
         assert watch(prefix, "main", "protos.out", connect=ep, count=3, on_array=lambda s, a: seen.append((s, a.shape))) == 3
         assert [shape for _, shape in seen] == [(64,)] * 3 and seen[1][0] == seen[0][0] + 1
+        weights = []   # learned memory is watchable too: the prototypes the link holds
+        assert watch(prefix, "main", "links[0].w", connect=ep, count=2, on_array=lambda s, a: weights.append(a)) == 2
+        assert weights[0].shape == (64, 8) and np.count_nonzero(weights[-1].any(axis=1)) >= 2
+        with pytest.raises(TransportError, match="unknown group 'protoss'; did you mean 'protos'"):
+            request(prefix, "main", "watch", "output=protoss.out", connect=ep)
         assert request(prefix, "main", "param", "group=protos&name=vigilance&value=0.5", connect=ep)["value"] == 0.5
         with pytest.raises(TransportError, match="cannot be changed while the network runs"):
             request(prefix, "main", "param", "group=winner&name=threshold&value=1", connect=ep)
