@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from neurosim import Group, Input, Param, Port, register_group
+from neurosim import Group, Input, Output, Param, Port, register_group
 
 
 @register_group("basic.constant")
@@ -14,6 +14,7 @@ class Constant(Group):
     """Constant activity: y_i = c."""
 
     params = {"value": Param(1.0, float, doc="the constant c")}
+    outputs = {"out": Output("y_i = c", np.float32)}
     default_size = 1
 
     def setup(self, inputs):
@@ -32,6 +33,10 @@ class Counter(Group):
     ``done`` is true on the last tick of each period (ends an inner scale)."""
 
     params = {"period": Param(0, int, low=0, doc="wrap the count after this many ticks (0: never)")}
+    outputs = {
+        "out": Output("y = k, the ticks since start (modulo period if > 0)", np.float32),
+        "done": Output("true on the last tick of each period (ends an inner scale)", np.bool_),
+    }
     default_size = 1
     state = ("count",)
 
@@ -59,6 +64,7 @@ class Noise(Group):
         "mean": Param(0.0, float, doc="normal mean"),
         "std": Param(1.0, float, low=0, doc="normal standard deviation"),
     }
+    outputs = {"out": Output("y_i ~ U(low, high) or N(mean, std), drawn anew at every tick", np.float32)}
     default_size = 16
 
     def step(self):
@@ -77,6 +83,10 @@ class Clusters(Group):
     params = {
         "clusters": Param(5, int, low=1, doc="number of clusters K"),
         "sigma": Param(0.03, float, low=0, doc="cluster spread σ"),
+    }
+    outputs = {
+        "out": Output("the point x(t) = c_k(t) + σ·ξ(t)", np.float32),
+        "label": Output("its cluster k(t)", np.int64),
     }
     default_size = 8
     state = ("centres",)
@@ -126,6 +136,7 @@ class Leaky(Group):
         "in": Input(multiple=True, doc="excitatory input"),
         "inhibit": Input(multiple=True, doc="inhibitory input"),
     }
+    outputs = {"out": Output("y_i = [V_i − θ]⁺", np.float32)}
     state = ("v",)
 
     def setup(self, inputs):
@@ -173,6 +184,10 @@ class WinnerTakeAll(Group):
 
     params = {"threshold": Param(-np.inf, float, doc="minimum activity θ of the winner")}
     roles = {"in": Input(required=True, doc="competing activities")}
+    outputs = {
+        "out": Output("x_i at the winner i, 0 elsewhere", np.float32),
+        "winner": Output("index of the winner (−1: no neuron passes θ)", np.int64),
+    }
 
     def setup(self, inputs):
         shape = inputs["in"][0].shape
@@ -213,6 +228,11 @@ class Prototypes(Group):
     roles = {
         "in": Input(required=True, topologies=("one_to_all",), doc="input vector; its weights are the prototypes"),
         "vigilance": Input(topologies=("modulation",), doc="overrides the vigilance param"),
+    }
+    outputs = {
+        "out": Output("s_k, similarity to each learned prototype (0 for the free neurons)", np.float32),
+        "winner": Output("best (or recruited) prototype k (−1: none)", np.int64),
+        "recruited": Output("a prototype was recruited at this tick", np.bool_),
     }
     recruits = True
     default_size = 100

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim import BuildError, Group, Input, Output, Param, Port, register_group
 
 from .attractor import GridCellNetwork
 
@@ -69,6 +69,12 @@ class GridCells(Group):
         "energy": Input(multiple=True, dtype="number",
                         doc="energy E_m per cell (flat, N_x·N_y·N_θ), e.g. neocortex.minicolumns.energy"),
     }
+    outputs = {
+        "out": Output("grid-cell activity a (N_x, N_y, N_θ), sum 1", np.float32),
+        "code": Output("binary encoding I_GCN (flat): the top t_GCN % of the active cells", np.bool_),
+        "pose": Output("x m, y m, θ rad of the strongest packet (in the network's wrapped frame)", np.float32),
+        "n_active": Output("active cells", np.int64),
+    }
     default_size = (100, 100, 18)
     state = ("act", "idx", "n_act", "code_prev", "out_prev")
     growing = ("idx", "code_prev", "out_prev")   # the active cells, and the cells set in the outputs
@@ -92,10 +98,8 @@ class GridCells(Group):
         self.net.reset(p.start)
         self.code_prev = np.zeros(0, np.int64)   # cells set in the outputs (cleared sparsely)
         self.out_prev = np.zeros(0, np.int64)
-        return {"out": Port(self.shape, np.float32, "grid-cell activity (sum 1)"),
-                "code": Port((n,), np.bool_, "binary encoding I_GCN (top t_GCN % of the active cells)"),
-                "pose": Port((3,), np.float32, "x m, y m, θ rad of the strongest packet (wrapped)"),
-                "n_active": Port((1,), np.int64, "active cells")}
+        return {"out": Port(self.shape, np.float32), "code": Port((n,), np.bool_),
+                "pose": Port((3,), np.float32), "n_active": Port((1,), np.int64)}
 
     # the network object holds the arrays; expose them as the group's state
     @property

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from neurosim import Group, Input, Param, Port, register_group
+from neurosim import Group, Input, Output, Param, Port, register_group
 
 
 @register_group("motor.perac")
@@ -48,6 +48,13 @@ class PlaceAction(Group):
         "winner": Input(size=1, dtype="number", doc="the cell that learns (EC-DG winner); default argmax P"),
         "direction": Input(size=1, dtype="number", doc="ψ* to associate [rad] (direction to the goal)"),
         "learn": Input(topologies=("modulation",), doc="> 0: associate ψ* with the winning cell"),
+    }
+    outputs = {
+        "action": Output("(ψ rad, speed m/s) for io.robot's action_mode heading; speed 0 (stay) while "
+                         "nothing is learned or the vector vanishes", np.float64),
+        "vector": Output("the population vector Σ_k [P_k − τ·max_j P_j]⁺ a_k (or a_k* of the winner)",
+                         np.float64),
+        "place": Output("the winning cell k* (−1: none)", np.int64),
     }
     state = ("actions", "learned")
 
@@ -118,6 +125,10 @@ class GoalDirection(Group):
 
     params = {"goal": Param([0.0, 0.0], list, item=float, length=2, unit="m", doc="goal position (x, y)")}
     roles = {"pose": Input(required=True, size=3, dtype="number", doc="robot pose (x m, y m, θ rad)")}
+    outputs = {
+        "direction": Output("ψ* to the goal [rad, [0, 2π)]", np.float64),
+        "distance": Output("d to the goal [m]", np.float64),
+    }
     main_output = "direction"
     parallel_safe = False
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from neurosim import BuildError, Constraint, Group, Input, Param, Port, register_group
+from neurosim import BuildError, Constraint, Group, Input, Output, Param, Port, register_group
 
 from .mcn import MinicolumnNetwork
 
@@ -66,6 +66,15 @@ class Minicolumns(Group):
     }
     constraints = (Constraint(("k_min", "k_max"), lambda p: p.k_min <= p.k_max,
                               "k_min ({k_min}) must not exceed k_max ({k_max})"),)
+    outputs = {
+        "winners": Output("winner cells c = cells·j + i (the place descriptor), padded with −1", np.int32),
+        "n_winners": Output("winner cells this step", np.int64),
+        "columns": Output("active minicolumns, padded with −1", np.int32),
+        "stats": Output("[active columns, bursting, created, total columns, predicted cells, connections]",
+                        np.int64),
+        "energy": Output("E_m injected into the GCN (eq. 3), per GCN cell; with prediction 'sensory'",
+                         np.float32, optional=True),
+    }
     main_output = "winners"
     parallel_safe = True
     state = MinicolumnNetwork.STATE
@@ -89,13 +98,10 @@ class Minicolumns(Group):
                                      p.layout, p.threads)
         w = p.k_max * p.cells
         self.shape = (w,)
-        ports = {"winners": Port((w,), np.int32, "winner cells (place descriptor), padded with −1"),
-                 "n_winners": Port((1,), np.int64, "winner cells this step"),
-                 "columns": Port((p.k_max,), np.int32, "active minicolumns, padded with −1"),
-                 "stats": Port((6,), np.int64, "active columns, bursting, created, total columns, "
-                                               "predicted cells, connections")}
+        ports = {"winners": Port((w,), np.int32), "n_winners": Port((1,), np.int64),
+                 "columns": Port((p.k_max,), np.int32), "stats": Port((6,), np.int64)}
         if n_gcn:
-            ports["energy"] = Port((n_gcn,), np.float32, "E_m injected into the GCN (eq. 3)")
+            ports["energy"] = Port((n_gcn,), np.float32)
         return ports
 
     def get_state(self):

@@ -22,7 +22,7 @@ import numpy as np
 from numba import njit
 
 from ..vision.sift_bow import SiftBagOfWords, assign_words, landmarks, sift_features
-from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim import BuildError, Group, Input, Output, Param, Port, register_group
 
 
 # ------------------------------------------------------------------ what
@@ -206,10 +206,14 @@ class BowWhat(Group):
     state = ("W",)
     recruits = True
     default_size = 512
-    outputs_doc = {"out": "a_j after the competition (k, N)", "activity": "a_j of eq. (2) per landmark (k, N)",
-                   "winner": "recognised or recruited neuron (−1: none)",
-                   "best": "its activity", "recruited": "landmark learned at this step",
-                   "count": "learned landmark neurons"}
+    outputs = {
+        "out": Output("a_j after the competition (k, N); 1 on the recruited neuron", np.float32),
+        "activity": Output("a_j of eq. (2) per landmark, before the competition (k, N)", np.float32),
+        "winner": Output("recognised or recruited neuron of each landmark (−1: none)", np.int64),
+        "best": Output("its activity", np.float32),
+        "recruited": Output("landmark learned at this step", np.bool_),
+        "count": Output("learned landmark neurons", np.float32),
+    }
 
     def setup(self, inputs):
         k, L = inputs["histograms"][0].shape
@@ -341,6 +345,7 @@ class BowWhere(Group):
         "x": Input(required=True, doc="landmark azimuths α (k,) in px"),
         "count": Input(doc="key-points per landmark (k,); 0 = empty slot"),
     }
+    outputs = {"out": Output("a_j of each landmark on the dim preferred directions (k, dim)", np.float32)}
     default_size = 36
 
     def setup(self, inputs):
@@ -418,6 +423,7 @@ class BowMerge(Group):
         "where": Input(required=True, ndim=2, doc="where activities (k, dim)"),
         "reset": Input(topologies=("modulation",), doc="> 0 clears the matrix (absent: every step)"),
     }
+    outputs = {"out": Output("merging matrix M_jd (N, dim)", np.float32)}
 
     def setup(self, inputs):
         k, n = inputs["what"][0].shape
@@ -540,11 +546,14 @@ class BowLandmarks(SiftBagOfWords):
     roles = {"image": Input(required=True, ndim=(2, 3), dtype="number",
                             doc="north-referenced panorama (H, W) or (H, W, 3), float in [0, 1] or uint8")}
     main_output = "histograms"
-    outputs_doc = {"histograms": "word histogram of each landmark (S·k, n_words)",
-                   "x": "azimuth α of each landmark's centre, px of the panorama from the north",
-                   "y": "y of each landmark's centre in its image (px)",
-                   "count": "key-points of each landmark (0 = empty slot or outside the central part)",
-                   "snapshot": "image of each landmark", "n_keypoints": "SIFT key-points of the S images"}
+    outputs = {
+        "histograms": Output("word histogram of each landmark (S·k, n_words)", np.float32),
+        "x": Output("azimuth α of each landmark's centre from the north [px of the panorama]", np.float32),
+        "y": Output("y of each landmark's centre in its image [px]", np.float32),
+        "count": Output("key-points of each landmark (0 = empty slot or outside the central part)", np.float32),
+        "snapshot": Output("snapshot s (0 … S−1) of each landmark", np.int32),
+        "n_keypoints": Output("SIFT key-points in the S images", np.int32),
+    }
 
     def setup(self, inputs):
         super().setup(inputs)
@@ -574,12 +583,9 @@ class BowLandmarks(SiftBagOfWords):
         half = p.centre * w / 2.0
         self._u_lo, self._u_hi = w / 2.0 - half, w / 2.0 + half
         self.shape = (S * k, n)
-        return {"histograms": Port((S * k, n), np.float32, doc="word histogram of each landmark"),
-                "x": Port((S * k,), np.float32, doc="azimuth of each landmark from the north (px)"),
-                "y": Port((S * k,), np.float32, doc="y of each landmark in its image (px)"),
-                "count": Port((S * k,), np.float32, doc="key-points of each landmark (0 = empty slot)"),
-                "snapshot": Port((S * k,), np.int32, doc="image of each landmark"),
-                "n_keypoints": Port((1,), np.int32, doc="SIFT key-points in the S images")}
+        return {"histograms": Port((S * k, n), np.float32), "x": Port((S * k,), np.float32),
+                "y": Port((S * k,), np.float32), "count": Port((S * k,), np.float32),
+                "snapshot": Port((S * k,), np.int32), "n_keypoints": Port((1,), np.int32)}
 
     def images(self, pano: np.ndarray) -> np.ndarray:
         """The S snapshots of ``pano`` (into a buffer of the group; float32 (S, h, w))."""

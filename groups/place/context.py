@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim import BuildError, Group, Input, Output, Param, Port, register_group
 
 from ..vision.focus import DogMaximaWork, gaussian_window
 from ..vision.gist import _GABOR
@@ -164,8 +164,16 @@ class CameraViews(Group):
                        doc="360° panorama, RGB (H, W, 3) or grey (H, W), in [0, 1]"),
         "azimuths": Input(ndim=1, dtype="float", doc="world azimuth of each column (W,) [rad]"),
     }
-    outputs_doc = {"gist": "d^g per image", "azimuth": "θ_v [rad]", "centre": "centre column [px]",
-                   "valid": "1 for the images of this panorama", "count": "number of images"}
+    outputs = {
+        "gist": Output("global descriptor d^g of each image (max_views, N_GD)", np.float32),
+        "azimuth": Output("θ_v, azimuth of each image's centre [rad]", np.float32),
+        "centre": Output("centre column of each image [px] (−1: no image)", np.float32),
+        "valid": Output("1 for the images of this panorama", np.float32),
+        "count": Output("number of images of this panorama", np.float32),
+        "grey": Output("the panorama's luminance (BT.601) (H, W), for the local pathway", np.float32),
+        "blocks": Output("κ-block means of the panorama (H/κ, W/κ, 3 RGB or 1 grey); with `blocks: true`",
+                         np.float32, optional=True),
+    }
     main_output = "gist"
 
     def setup(self, inputs):
@@ -194,12 +202,12 @@ class CameraViews(Group):
         n_gd = self._desc.size
         mv = p.max_views
         self.shape = (mv, n_gd)
-        ports = {"gist": Port((mv, n_gd), np.float32, "global descriptor of each image"),
+        ports = {"gist": Port((mv, n_gd), np.float32),
                  "azimuth": Port((mv,), np.float32), "centre": Port((mv,), np.float32),
                  "valid": Port((mv,), np.float32), "count": Port((1,), np.float32),
-                 "grey": Port((h, w), np.float32, "the panorama's luminance (BT.601), for the local pathway")}
+                 "grey": Port((h, w), np.float32)}
         if p.blocks:
-            ports["blocks"] = Port(self._block.shape, np.float32, "κ-block means of the panorama (R, G, B or Y)")
+            ports["blocks"] = Port(self._block.shape, np.float32)
         return ports
 
     def step(self):
@@ -286,6 +294,8 @@ class GistViews(Group):
         "centres": Input(required=True, ndim=1, dtype="float", doc="centre column of each image (V,) [px]"),
         "valid": Input(ndim=1, dtype="number", doc="1 for the images of this panorama (V,)"),
     }
+    outputs = {"gist": Output("global descriptor d^g of each image (V, N_GD), zeros for the images not valid",
+                              np.float32)}
     main_output = "gist"
 
     def setup(self, inputs):
@@ -302,7 +312,7 @@ class GistViews(Group):
         self._desc = _ViewDescriptors(p, hk, wk, c == 3)
         self._v = int(np.prod(inputs["centres"][0].shape))
         self.shape = (self._v, self._desc.size)
-        return {"gist": Port(self.shape, np.float32, "global descriptor of each image")}
+        return {"gist": Port(self.shape, np.float32)}
 
     def step(self):
         blk = self.x("blocks")
@@ -375,6 +385,13 @@ class ViewFocusPoints(Group):
         "centres": Input(required=True, ndim=1, dtype="float", doc="centre column of each image (V,)"),
         "valid": Input(ndim=1, dtype="number", doc="1 for the images of this panorama (V,)"),
         "azimuths": Input(ndim=1, dtype="float", doc="world azimuth of each column (W,) [rad]"),
+    }
+    outputs = {
+        "points": Output("(x, y) of each point of interest [px] (−1: none), row v·N_PoI + s", np.float32),
+        "valid": Output("1 for the rows that hold a point", np.float32),
+        "view": Output("image index v of each row", np.int64),
+        "azimuth": Output("world azimuth of each point [rad]", np.float32),
+        "count": Output("number of points of interest", np.float32),
     }
     main_output = "points"
 
@@ -546,9 +563,14 @@ class GistSignatures(_Signatures):
     default_size = 4096
     state = ("prototypes",)
     main_output = "ww"
-    outputs_doc = {"ww": "MG (N_G, N_A)", "top": "the N_cxt read signatures per image",
-                   "top_value": "their g", "count": "N_G", "evaluated": "g_i computed this step",
-                   "recruited": "signatures recruited this step"}
+    outputs = {
+        "ww": Output("MG, the gist what–where map (N_G, N_A)", np.float32),
+        "top": Output("the N_cxt read signatures of each image (V, N_cxt)", np.int64),
+        "top_value": Output("their g (V, N_cxt)", np.float32),
+        "count": Output("N_G, learned gist signatures", np.float32),
+        "evaluated": Output("g_i computed by eq. 1 this step", np.float32),
+        "recruited": Output("signatures recruited this step", np.float32),
+    }
 
     def setup(self, inputs):
         v, d = inputs["descriptors"][0].shape
@@ -704,8 +726,12 @@ class ContextLandmarks(_Signatures):
     default_size = 16384
     state = ("prototypes", "lnk_g", "lnk_w", "lnk_n", "fan_l", "fan_w", "fan_n")
     main_output = "ww"
-    outputs_doc = {"ww": "ML (N_L, N_A)", "count": "N_L", "evaluated": "landmarks computed this step",
-                   "recruited": "landmarks recruited this step"}
+    outputs = {
+        "ww": Output("ML, the landmark what–where map (N_L, N_A)", np.float32),
+        "count": Output("N_L, learned landmarks", np.float32),
+        "evaluated": Output("landmarks computed this step (all PoIs)", np.float32),
+        "recruited": Output("landmarks recruited this step", np.float32),
+    }
 
     def setup(self, inputs):
         p, n_ld = inputs["descriptors"][0].shape
@@ -882,10 +908,17 @@ class ContextCategories(Group):
     recruits = True
     default_size = 1024
     state = ("ptr", "pat_j", "pat_w", "cl_k", "cl_n", "head", "ent_c", "ent_next", "n_ent")
-    outputs_doc = {"out": "c_i or p_i", "winner": "best cell (−1: none)", "best": "its activity",
-                   "novel": "1 when no cell reaches the vigilance", "recruited": "a cell was recruited",
-                   "count": "learned cells", "top": "the N_cxt best cells", "top_value": "their activity",
-                   "evaluated": "cells computed this step"}
+    outputs = {
+        "out": Output("c_i (contexts) or p_i (places)", np.float32),
+        "winner": Output("best cell (−1: none)", np.int64),
+        "best": Output("its activity", np.float32),
+        "novel": Output("1 when no cell reaches the vigilance", np.float32),
+        "recruited": Output("a cell was recruited", np.bool_),
+        "count": Output("learned cells", np.float32),
+        "top": Output("the N_cxt best cells (−1: none)", np.int64),
+        "top_value": Output("their activity", np.float32),
+        "evaluated": Output("cells computed this step", np.float32),
+    }
 
     def setup(self, inputs):
         sizes = [int(np.prod(i.shape)) for i in inputs["in"]]

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim import BuildError, Group, Input, Output, Param, Port, register_group
 
 from .kernels import topk_mean_kernel
 
@@ -53,10 +53,15 @@ class PlaceCells(Group):
     }
     recruits = True
     default_size = 512
-    outputs_doc = {"out": "P_k", "winner": "most active place cell (−1: none)", "best": "its activity",
-                   "novel": "1 when the best place cell is below the vigilance",
-                   "recruited": "a cell was recruited at this step", "count": "learned place cells",
-                   "size": "W_k, the triplets of each cell"}
+    outputs = {
+        "out": Output("P_k, the activity of each place cell", np.float32),
+        "winner": Output("most active place cell (−1: none)", np.int64),
+        "best": Output("its activity", np.float32),
+        "novel": Output("1 when the best place cell is below the vigilance (or none is learned)", np.float32),
+        "recruited": Output("a cell was recruited at this step", np.bool_),
+        "count": Output("learned place cells", np.float32),
+        "size": Output("W_k, the triplets of each cell", np.float32),
+    }
 
     def setup(self, inputs):
         n = self.n

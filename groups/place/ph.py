@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from neurosim import Constraint, Group, Input, Param, Port, register_group
+from neurosim import Constraint, Group, Input, Output, Param, Port, register_group
 
 from .kernels import preferred_directions, ring_kernel
 
@@ -47,6 +47,11 @@ class DirectionCells(Group):
         "direction": Input(required=True, ndim=1, dtype="number",
                            doc="current direction θ(t) (1,) [rad], or a batch of directions (P,)"),
         "valid": Input(topologies=("modulation",), doc="≤ 0: no focus point (the group is silent)"),
+    }
+    outputs = {
+        "out": Output("θ_i, the direction cells (N,), or (P, N) for a batch of directions", np.float32),
+        "preferred": Output("preferred direction of each neuron [rad]", np.float32),
+        "peak": Output("neuron nearest to each direction (the learned afferent; −1: silent)", np.int64),
     }
     default_size = 90
     constraints = (Constraint(("range",), lambda p: p.range[1] > p.range[0], "range {range} must have lo < hi"),)

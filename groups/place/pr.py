@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim import BuildError, Group, Input, Output, Param, Port, register_group
 
 from .kernels import (batch_distance_kernel, block_partition, block_sums_kernel, prototype_distance_kernel,
                       pruned_distance_kernel, recognition_kernel)
@@ -109,9 +109,13 @@ class LandmarkRecognition(Group):
     }
     recruits = True
     default_size = 2048
-    outputs_doc = {"out": "L_k after the competition", "winner": "most active landmark (−1: none)",
-                   "landmark": "landmark learned or reused at this step (−1: none)",
-                   "recruited": "a neuron was recruited", "count": "number N_L of learned landmarks"}
+    outputs = {
+        "out": Output("L_k after the competition", np.float32),
+        "winner": Output("most active landmark (−1: none)", np.int64),
+        "landmark": Output("landmark learned or reused at this step (−1: none)", np.int64),
+        "recruited": Output("a neuron was recruited", np.bool_),
+        "count": Output("number N_L of learned landmarks", np.float32),
+    }
 
     def setup(self, inputs):
         self._dist = np.zeros((1, self.n), np.float32)
@@ -230,6 +234,12 @@ class LandmarkRecognitionBatch(Group):
                        doc="the panorama's local views (P, Y, X) or (P, X_l·Y_l)"),
         "mask": Input(ndim=1, dtype="number", doc="1 for the valid views (P,) (focus `valid`); default all"),
         "learn": Input(topologies=("modulation",), doc="> 0: learn the panorama's views as landmarks"),
+    }
+    outputs = {
+        "out": Output("L_pk after the competition, one row per view (P, N_Pr)", np.float32),
+        "winner": Output("most active landmark of each view (P,) (−1: none)", np.int64),
+        "landmark": Output("landmark learned or reused by each view (P,) (−1: none)", np.int64),
+        "count": Output("number N_L of learned landmarks", np.float32),
     }
     recruits = True
     default_size = 2048

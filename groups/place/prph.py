@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from neurosim import Group, Input, Param, Port, SimulationError, register_group
+from neurosim import Group, Input, Output, Param, Port, SimulationError, register_group
 
 from .kernels import (prph_link_kernel, prph_sparse_batch_kernel, prph_sparse_update_kernel,
                       stm_new_exploration)
@@ -84,8 +84,11 @@ class WhatWhere(Group):
     default_size = 8192
     state = ("a", "b", "c", "m", "q")
     state_version = 2   # (1 also saved the step of the last exploration, now the engine's iteration)
-    outputs_doc = {"out": "m_j, triplet activities", "count": "number of learned triplets",
-                   "learned": "triplet learned or reused at this step (−1: none)"}
+    outputs = {
+        "out": Output("m_j, triplet activities", np.float32),
+        "count": Output("number of learned triplets", np.float32),
+        "learned": Output("triplet learned or reused at this step (−1: none)", np.int64),
+    }
 
     def setup(self, inputs):
         n = self.n
@@ -225,6 +228,7 @@ class WhatWhereTensor(Group):
     }
     state = ("m", "q")
     state_version = 2   # (1 also saved the step of the last exploration, now the engine's iteration)
+    outputs = {"out": Output("M, the tensor of triplet activities (N_Pr, N_θ, N_φ)", np.float32)}
 
     def setup(self, inputs):
         n_l = int(np.prod(inputs["landmarks"][0].shape))

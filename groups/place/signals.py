@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from neurosim import Group, Input, Param, Port, register_group
+from neurosim import Group, Input, Output, Param, Port, register_group
 
 
 @register_group("place.learn_signal")
@@ -30,6 +30,7 @@ class LearnSignal(Group):
         "stop": Param(None, int, low=0, nullable=True, unit="steps", doc="no periodic learning from this step on"),
     }
     roles = {"novel": Input(topologies=("modulation",), doc="novelty of the place layer (link it with delay: 1)")}
+    outputs = {"out": Output("R(t): 1 when a place is learned at this step, else 0", np.float32)}
     default_size = 1
     parallel_safe = False
 

@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
-from neurosim import Group, Input, Param, Port, register_group
+from neurosim import Group, Input, Output, Param, Port, register_group
 
 NO_ACTION, CREATE_NODE, CREATE_EDGE, SET_NODE = 0, 1, 2, 3
 
@@ -144,11 +144,15 @@ class ExperienceMap(Group):
     state = ("ex", "ey", "eth", "epc", "evt", "n_exp", "lfrom", "lto", "ld", "lhead", "lface", "order",
              "n_links", "accum", "cur", "prev_vt")
     main_output = "pose"
-    outputs_doc = {"nodes": "experience poses [x m, y m, θ rad] (max_experiences, 3)",
-                   "links": "links [from, to] (max_links, 2)", "count": "[experiences, links]",
-                   "current": "current experience", "pose": "current experience pose [x, y, θ]",
-                   "action": "0 nothing, 1 new experience, 2 link to a known one (loop closure), "
-                             "3 back to a linked one"}
+    outputs = {
+        "nodes": Output("experience poses [x m, y m, θ rad] (max_experiences, 3)", np.float32),
+        "links": Output("links [from, to] (max_links, 2)", np.int32),
+        "count": Output("[experiences, links]", np.int64),
+        "current": Output("current experience", np.int64),
+        "pose": Output("current experience pose [x m, y m, θ rad]", np.float32),
+        "action": Output("0 nothing, 1 new experience, 2 link to a known one (loop closure), "
+                         "3 back to a linked one", np.int8),
+    }
 
     def setup(self, inputs):
         p = self.p
@@ -165,12 +169,9 @@ class ExperienceMap(Group):
         self.cur = np.full((), -1, np.int64)
         self.prev_vt = np.full((), -1, np.int64)
         self.shape = (3,)
-        return {"nodes": Port((ne, 3), np.float32, self.outputs_doc["nodes"]),
-                "links": Port((nl, 2), np.int32, self.outputs_doc["links"]),
-                "count": Port((2,), np.int64, self.outputs_doc["count"]),
-                "current": Port((1,), np.int64, self.outputs_doc["current"]),
-                "pose": Port((3,), np.float32, self.outputs_doc["pose"]),
-                "action": Port((1,), np.int8, self.outputs_doc["action"])}
+        return {"nodes": Port((ne, 3), np.float32), "links": Port((nl, 2), np.int32),
+                "count": Port((2,), np.int64), "current": Port((1,), np.int64),
+                "pose": Port((3,), np.float32), "action": Port((1,), np.int8)}
 
     def init(self):
         self.accum[:] = (0.0, 0.0, self.p.start[2])

@@ -32,7 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
-from neurosim import Constraint, Group, Input, Param, Port, register_group
+from neurosim import Constraint, Group, Input, Output, Param, Port, register_group
 
 TWO_PI = 2.0 * math.pi
 
@@ -695,8 +695,12 @@ class PoseCells(Group):
                    f"{k} = {{{k}}} is wider than {2 * PAD + 1} cells, the widest kernel the attractor handles")))
     state = ("cells", "vt_pose", "vt_decay", "n_vt", "current_vt", "best")
     main_output = "out"
-    outputs_doc = {"out": "pose-cell activity P (x, y, θ), Σ = 1", "pose": "best pose (x̂, ŷ, θ̂) in cells",
-                   "energy": "energy injected by the view cells this step", "box": "cells updated this step"}
+    outputs = {
+        "out": Output("pose-cell activity P (x, y, θ), Σ = 1", np.float64),
+        "pose": Output("best pose (x̂, ŷ, θ̂) [cells]", np.float32),
+        "energy": Output("energy injected by the view cells this step", np.float32),
+        "box": Output("cells updated this step", np.int64),
+    }
 
     def setup(self, inputs):
         p = self.p
@@ -716,10 +720,8 @@ class PoseCells(Group):
         self.n_vt = np.zeros((), np.int64)
         self.current_vt = np.full((), -1, np.int64)
         self.best = np.zeros(3, np.float64)
-        return {"out": Port(dims, np.float64, self.outputs_doc["out"]),
-                "pose": Port((3,), np.float32, self.outputs_doc["pose"]),
-                "energy": Port((1,), np.float32, self.outputs_doc["energy"]),
-                "box": Port((1,), np.int64, self.outputs_doc["box"])}
+        return {"out": Port(dims, np.float64), "pose": Port((3,), np.float32),
+                "energy": Port((1,), np.float32), "box": Port((1,), np.int64)}
 
     def init(self):
         # the activity is the output array itself (saved as state too)

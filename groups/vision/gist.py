@@ -19,7 +19,7 @@ import math
 import numpy as np
 from numba import njit
 
-from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim import BuildError, Group, Input, Output, Param, Port, register_group
 
 from .logpolar import NORMALISATIONS, _normalise
 
@@ -297,7 +297,7 @@ class _ProfileGroup(Group):
         out_shape = (self.n_profiles * self._n,) if self.flat or self.n_profiles == 1 else (self.n_profiles, self._n)
         self.shape = out_shape
         self._setup_channels(h, w)
-        return {"out": Port(out_shape, np.float32, self._port_doc)}
+        return {"out": Port(out_shape, np.float32)}
 
     def _setup_channels(self, h, w):
         pass
@@ -348,7 +348,7 @@ class ProfLum(_ProfileGroup):
     params = {"kappa": _KAPPA, "normalise": _NORMALISE}
     roles = {"image": Input(required=True, ndim=(2, 3), dtype="float",
                             doc="grey (H, W) or RGB (H, W, 3) image in [0, 1]")}
-    _port_doc = "luminance profile (W/κ,)"
+    outputs = {"out": Output("luminance profile p_lum (W/κ,)", np.float32)}
 
     def _fill(self, x, prof):
         self._profile(self._grey_image(x), prof[0])
@@ -371,7 +371,7 @@ class ProfCol(_ProfileGroup):
     roles = {"image": Input(required=True, ndim=3, dtype="float", doc="RGB image (H, W, 3), sRGB in [0, 1]")}
     needs_colour = True
     n_profiles = 2
-    _port_doc = "a* and b* profiles (2, W/κ)"
+    outputs = {"out": Output("a* and b* profiles (2, W/κ): row 0 a*, row 1 b*", np.float32)}
 
     def _setup_channels(self, h, w):
         self._a = np.zeros((h, w), np.float32)
@@ -407,7 +407,7 @@ class ProfGab(_ProfileGroup):
     params = {"kappa": _KAPPA, "normalise": _NORMALISE, **_GABOR}
     roles = {"image": Input(required=True, ndim=(2, 3), dtype="float",
                             doc="grey (H, W) or RGB (H, W, 3) image in [0, 1]")}
-    _port_doc = "one Gabor-energy profile per orientation (n_orientations, W/κ)"
+    outputs = {"out": Output("one Gabor-energy profile p_θ per orientation (n_orientations, W/κ)", np.float32)}
 
     @property
     def n_profiles(self):  # type: ignore[override]
@@ -442,7 +442,8 @@ class AllProf(ProfGab):
     roles = {"image": Input(required=True, ndim=3, dtype="float", doc="RGB image (H, W, 3), sRGB in [0, 1]")}
     needs_colour = True
     flat = True
-    _port_doc = "[lum, a, b, Gabor θ1…] profiles, concatenated"
+    outputs = {"out": Output("d^g = [p_lum, p_a, p_b, p_θ1 …] profiles, concatenated ((3 + n_orientations)·W/κ,)",
+                             np.float32)}
 
     @property
     def n_profiles(self):  # type: ignore[override]

@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
-from neurosim import Group, Input, Param, Port, register_group
+from neurosim import Group, Input, Output, Param, Port, register_group
 
 # ----------------------------------------------------------------------------- coefficients
 
@@ -384,15 +384,20 @@ _WITH_ORIENTATION = Param(True, bool, doc="compute the orientation output (one a
 
 class _GradientGroup(Group):
     roles = {"image": _IMAGE}
+    outputs = {
+        "magnitude": Output("gradient magnitude |∇I| = √(gx² + gy²)", np.float32),
+        "orientation": Output("θ = atan2(gy, gx) in (−π, π] [rad], y downwards (not written with "
+                              "`orientation: false`)", np.float32),
+        "gx": Output("∂I/∂x", np.float32),
+        "gy": Output("∂I/∂y (rows, downwards)", np.float32),
+    }
     main_output = "magnitude"
 
     def setup(self, inputs):
         h, w = inputs["image"][0].shape
         self.shape = (h, w)
-        return {"magnitude": Port((h, w), np.float32, "gradient magnitude √(gx² + gy²)"),
-                "orientation": Port((h, w), np.float32, "atan2(gy, gx) in (−π, π], y downwards"),
-                "gx": Port((h, w), np.float32, "∂I/∂x"),
-                "gy": Port((h, w), np.float32, "∂I/∂y (rows, downwards)")}
+        return {"magnitude": Port((h, w), np.float32), "orientation": Port((h, w), np.float32),
+                "gx": Port((h, w), np.float32), "gy": Port((h, w), np.float32)}
 
     def _image(self) -> np.ndarray:
         img = self.x("image")

@@ -29,7 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
-from neurosim import BuildError, Constraint, Group, Input, Param, Port, register_group
+from neurosim import BuildError, Constraint, Group, Input, Output, Param, Port, register_group
 
 # ----------------------------------------------------------------------------- sampling table
 
@@ -287,7 +287,7 @@ class _LogPolarBase(Group):
         view = (n_rho * n_theta,) if self.flat else (n_rho, n_theta)
         shape = view if self._single else (n, *view)
         self.shape = shape
-        return {"out": Port(shape, np.float32, "log-polar view(s): rows = rings, columns = angle")}
+        return {"out": Port(shape, np.float32)}
 
     def step(self):
         img = self.x("image")
@@ -348,6 +348,8 @@ class LogPolarViews(_LogPolarBase):
         "wrap": Param(True, bool, doc="the image is a 360° panorama: columns wrap around"),
         **_COMMON,
     }
+    outputs = {"out": Output("log-polar view I_ij (Y, X), or one per point (N, Y, X): rows = rings, "
+                             "columns = angle", np.float32)}
 
 
 @register_group("vision.rhotheta")
@@ -377,3 +379,5 @@ class RhoTheta(_LogPolarBase):
         "wrap": Param(False, bool, doc="columns wrap around (a 360° panorama); Tab. II uses camera views"),
         **_COMMON,
     }
+    outputs = {"out": Output("rhotheta descriptor d^l (N_ρθ,), or one per point (N, N_ρθ), ring by ring "
+                             "(index i·X + j)", np.float32)}

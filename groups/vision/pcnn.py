@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim import BuildError, Group, Input, Output, Param, Port, register_group
 
 #: The paper's linking kernel W (row-major 3×3, centre excluded by its 0).
 PAPER_W = [0.7, 1.0, 0.7, 1.0, 0.0, 1.0, 0.7, 1.0, 0.7]
@@ -227,6 +227,12 @@ class PCNNTimeMatrix(Group):
     }
     roles = {"image": Input(required=True, ndim=(2, 3), dtype="number",
                             doc="grey image (H, W), uint8 or float; (H, W, 3) is averaged")}
+    outputs = {
+        "out": Output("inverted time matrix (n_max + 1 − T)/n_max ∈ [0, 1]: first to fire = 1, never = 0",
+                      np.float32),
+        "time": Output("time of first spike T (1 … n_max; n_max + 1 = never)", np.int32),
+        "iterations": Output("iterations run (single-pass stop ≤ n_max)", np.int32),
+    }
     main_output = "out"
 
     def setup(self, inputs):
@@ -249,11 +255,8 @@ class PCNNTimeMatrix(Group):
         self._L = np.zeros((h, w), np.float32)
         self._Y = np.zeros((h, w), np.uint8)
         self._idx = np.zeros(h * w, np.int64)
-        return {
-            "out": Port((h, w), np.float32, doc="inverted time matrix (n_max + 1 − T)/n_max: bright = 1"),
-            "time": Port((h, w), np.int32, doc="time of first spike T (1 … n_max; n_max + 1 = never)"),
-            "iterations": Port((1,), np.int32, doc="iterations run (single-pass stop ≤ n_max)"),
-        }
+        return {"out": Port((h, w), np.float32), "time": Port((h, w), np.int32),
+                "iterations": Port((1,), np.int32)}
 
     def step(self):
         p = self.p

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim import BuildError, Group, Input, Output, Param, Port, register_group
 
 INSTALL_HINT = "pip install neurosim[vision]"
 
@@ -283,6 +283,13 @@ class SiftBagOfWords(Group):
     }
     roles = {"image": Input(required=True, ndim=(2, 3), dtype="number",
                             doc="grey image (H, W) or (H, W, 3); uint8 or float in [0, 1]")}
+    outputs = {
+        "histograms": Output("word histogram h_c of each landmark (k, n_words)", np.float32),
+        "x": Output("x̄_c of each landmark's centre [px]", np.float32),
+        "y": Output("ȳ_c of each landmark's centre [px]", np.float32),
+        "count": Output("key-points of each landmark (0 = empty slot)", np.float32),
+        "n_keypoints": Output("SIFT key-points in the image", np.int32),
+    }
     state = ("vocabulary",)
     main_output = "histograms"
     parallel_safe = True      # OpenCV releases the GIL in detectAndCompute
@@ -297,11 +304,9 @@ class SiftBagOfWords(Group):
         self._vocab_sq = np.einsum("ij,ij->i", self.vocabulary, self.vocabulary)
         k, n = p.n_landmarks, p.n_words
         self.shape = (k, n)
-        return {"histograms": Port((k, n), np.float32, doc="word histogram of each landmark"),
-                "x": Port((k,), np.float32, doc="x of each landmark's centre (px)"),
-                "y": Port((k,), np.float32, doc="y of each landmark's centre (px)"),
-                "count": Port((k,), np.float32, doc="key-points of each landmark (0 = empty slot)"),
-                "n_keypoints": Port((1,), np.int32, doc="SIFT key-points in the image")}
+        return {"histograms": Port((k, n), np.float32), "x": Port((k,), np.float32),
+                "y": Port((k,), np.float32), "count": Port((k,), np.float32),
+                "n_keypoints": Port((1,), np.int32)}
 
     def _vocabulary(self, what) -> np.ndarray:
         p = self.p

@@ -23,7 +23,7 @@ import math
 import numpy as np
 from numba import njit
 
-from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim import BuildError, Group, Input, Output, Param, Port, register_group
 
 
 # ------------------------------------------------------------ image helpers
@@ -191,6 +191,11 @@ class ViewTemplate(Group):
     }
     roles = {"image": Input(required=True, ndim=(2, 3), dtype="number",
                             doc="grey image (H, W) or (H, W, 3); uint8 or float in [0, 1]")}
+    outputs = {
+        "out": Output("view template V (size_y, size_x) in [0, 1]", np.float32),
+        "profile": Output("column intensity profile P[c] = mean_r V[r, c] of the template", np.float32),
+        "mean": Output("mean of the template", np.float32),
+    }
     main_output = "out"
 
     def setup(self, inputs):
@@ -208,9 +213,8 @@ class ViewTemplate(Group):
         self.shape = (ny, nx)
         self._grey = np.zeros((h, w), np.float32)
         self._raw = np.zeros((ny, nx), np.float32)
-        return {"out": Port((ny, nx), np.float32, doc="view template in [0, 1]"),
-                "profile": Port((nx,), np.float32, doc="column intensity profile of the template"),
-                "mean": Port((1,), np.float32, doc="mean of the template")}
+        return {"out": Port((ny, nx), np.float32), "profile": Port((nx,), np.float32),
+                "mean": Port((1,), np.float32)}
 
     def step(self):
         img = grey_float(self.x("image"), self._grey)
@@ -277,6 +281,11 @@ class ScanlineOdometry(Group):
     }
     roles = {"image": Input(required=True, ndim=(2, 3), dtype="number",
                             doc="grey image (H, W) or (H, W, 3); uint8 or float in [0, 1]")}
+    outputs = {
+        "out": Output("[v_trans m/s, v_rot rad/s]", np.float32),
+        "shift": Output("rotation profile shift s* [px]", np.int32),
+        "residual": Output("translation profile difference at its best shift", np.float32),
+    }
     state = ("prev_trans", "prev_rot", "has_prev")
     main_output = "out"
 
@@ -298,9 +307,8 @@ class ScanlineOdometry(Group):
         self._cur_trans = np.zeros_like(self.prev_trans)
         self._cur_rot = np.zeros_like(self.prev_rot)
         self.has_prev = np.zeros((), np.bool_)
-        return {"out": Port((2,), np.float32, doc="[v_trans (m/s), v_rot (rad/s)]"),
-                "shift": Port((1,), np.int32, doc="rotation profile shift s* (px)"),
-                "residual": Port((1,), np.float32, doc="translation profile difference at its best shift")}
+        return {"out": Port((2,), np.float32), "shift": Port((1,), np.int32),
+                "residual": Port((1,), np.float32)}
 
     def step(self):
         img = grey_float(self.x("image"), self._grey)

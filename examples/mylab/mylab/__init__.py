@@ -5,7 +5,7 @@ Install it next to neurosim (``pip install -e examples/mylab``) and the type
 import numpy as np
 from numba import njit
 
-from neurosim import Group, Input, Param, Port, register_group
+from neurosim import Group, Input, Output, Param, Port, register_group
 
 
 @njit(nogil=True, cache=True)
@@ -31,7 +31,10 @@ class OjaNeuron(Group):
     params = {"eta": Param(0.01, float, low=0, open_low=True, doc="learning rate η")}
     roles = {"in": Input(required=True, doc="input vector x")}
     state = ("w",)
-    outputs_doc = {"out": "y, the projection of x on w", "w": "the weight vector"}
+    outputs = {
+        "out": Output("y, the projection of x on w", np.float32),
+        "w": Output("the weight vector w", np.float32),
+    }
 
     def setup(self, inputs):
         n = int(np.prod(inputs["in"][0].shape))

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from neurosim import BuildError, Param, Port, register_group
+from neurosim import BuildError, Output, Param, Port, register_group
 from neurosim.data import data_path
 
 from .base import SequenceSource
@@ -196,6 +196,16 @@ class G2OGraph(SequenceSource):
         "require_chain": Param(True, bool, doc="reject a graph whose odometry chain is incomplete"),
         **SequenceSource.params,
     }
+    outputs = {
+        "pose": Output("initial guess x m, y m, θ rad", np.float32),
+        "edge": Output("pose of this vertex in the previous step's frame (dx m, dy m, dθ rad)", np.float32),
+        "delta": Output("Δs m, Δθ rad", np.float32),
+        "odometry": Output("v m/s, ω rad/s at `rate`", np.float32),
+        "timestamp": Output("s (index / rate)", np.float64),
+        "index": Output("vertex id", np.int64),
+        "loops": Output("[earlier step, dx, dy, dθ] per loop edge (max_loops, 4)", np.float32),
+        "n_loops": Output("loop edges this step", np.int64),
+    }
     main_output = "odometry"
 
     def setup(self, inputs):
@@ -225,14 +235,14 @@ class G2OGraph(SequenceSource):
                          "delta": delta.astype(np.float32), "odometry": rates.astype(np.float32),
                          "timestamp": t[:, None], "index": g.ids[sel][:, None],
                          "loops": loops.astype(np.float32), "n_loops": counts[:, None]}
-        return {"pose": Port((3,), np.float32, "initial guess x m, y m, θ rad"),
-                "edge": Port((3,), np.float32, "pose of this vertex in the previous step's frame"),
-                "delta": Port((2,), np.float32, "Δs m, Δθ rad"),
-                "odometry": Port((2,), np.float32, "v m/s, ω rad/s at `rate`"),
-                "timestamp": Port((1,), np.float64, "s (index / rate)"),
-                "index": Port((1,), np.int64, "vertex id"),
-                "loops": Port((loops.shape[1], 4), np.float32, "[earlier step, dx, dy, dθ] per loop edge"),
-                "n_loops": Port((1,), np.int64, "loop edges this step")}
+        return {"pose": Port((3,), np.float32),
+                "edge": Port((3,), np.float32),
+                "delta": Port((2,), np.float32),
+                "odometry": Port((2,), np.float32),
+                "timestamp": Port((1,), np.float64),
+                "index": Port((1,), np.int64),
+                "loops": Port((loops.shape[1], 4), np.float32),
+                "n_loops": Port((1,), np.int64)}
 
     @classmethod
     def example_size(cls):

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, UnidentifiedImageError
 
-from neurosim import BuildError, Param, Port, SimulationError, register_group
+from neurosim import BuildError, Output, Param, Port, SimulationError, register_group
 
 from .base import SequenceSource
 from .parsing import require_dir
@@ -185,6 +185,11 @@ class ImageFolder(SequenceSource):
                      doc="frame rate for the timestamp output (null: timestamp = index)"),
         **SequenceSource.params,
     }
+    outputs = {
+        "image": Output("image in [0, 1], (H, W) grey or (H, W, 3) RGB", np.float32),
+        "timestamp": Output("s (index / fps; the index when `fps` is null)", np.float64),
+        "index": Output("index k of the image in name order", np.int64),
+    }
     main_output = "image"
 
     def setup(self, inputs):
@@ -198,9 +203,9 @@ class ImageFolder(SequenceSource):
             "timestamp": (idx / fps if fps else idx.astype(np.float64))[:, None],
             "index": idx[:, None],
         }
-        return {"image": Port(self.images.shape, np.float32, "image in [0, 1]"),
-                "timestamp": Port((1,), np.float64, "s (index / fps)"),
-                "index": Port((1,), np.int64, "index of the image in name order")}
+        return {"image": Port(self.images.shape, np.float32),
+                "timestamp": Port((1,), np.float64),
+                "index": Port((1,), np.int64)}
 
     def emit(self, k):
         self.images.read_into(k, self.out["image"])

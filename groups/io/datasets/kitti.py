@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from neurosim import BuildError, Param, Port, register_group
+from neurosim import BuildError, Output, Param, Port, register_group
 from neurosim.data import data_path
 
 from .base import SequenceSource
@@ -151,6 +151,16 @@ class Kitti(SequenceSource):
         **IMAGE_PARAMS,
         **SequenceSource.params,
     }
+    outputs = {
+        "image": Output("left camera image in [0, 1] (grey, or as `color` / `size` say)", np.float32),
+        "pose": Output("planar pose x forward m, y left m, θ rad", np.float32),
+        "pose_matrix": Output("camera-0 pose [R | t] (4, 4) in the first camera frame", np.float64),
+        "delta": Output("Δs m, Δθ rad since the previous step", np.float32),
+        "odometry": Output("v m/s, ω rad/s since the previous step", np.float32),
+        "timestamp": Output("s", np.float64),
+        "index": Output("image index", np.int64),
+        "intrinsics": Output("f_x, f_y, c_x, c_y px (scaled to the output image)", np.float32),
+    }
     main_output = "image"
 
     def setup(self, inputs):
@@ -173,14 +183,14 @@ class Kitti(SequenceSource):
             "delta": delta.astype(np.float32), "odometry": rates_from_increments(delta, t).astype(np.float32),
             "timestamp": t[:, None], "index": sel[:, None],
             "intrinsics": np.broadcast_to(intr.astype(np.float32), (len(sel), 4))}
-        return {"image": Port(self._images.shape, np.float32, "left grey image in [0, 1]"),
-                "pose": Port((3,), np.float32, "x forward m, y left m, θ rad"),
-                "pose_matrix": Port((4, 4), np.float64, "camera-0 pose in the first camera frame"),
-                "delta": Port((2,), np.float32, "Δs m, Δθ rad since the previous step"),
-                "odometry": Port((2,), np.float32, "v m/s, ω rad/s since the previous step"),
-                "timestamp": Port((1,), np.float64, "s"),
-                "index": Port((1,), np.int64, "image index"),
-                "intrinsics": Port((4,), np.float32, "fx, fy, cx, cy px")}
+        return {"image": Port(self._images.shape, np.float32),
+                "pose": Port((3,), np.float32),
+                "pose_matrix": Port((4, 4), np.float64),
+                "delta": Port((2,), np.float32),
+                "odometry": Port((2,), np.float32),
+                "timestamp": Port((1,), np.float64),
+                "index": Port((1,), np.int64),
+                "intrinsics": Port((4,), np.float32)}
 
     def emit(self, k):
         self._images.read_into(k, self.out["image"])

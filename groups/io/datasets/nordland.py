@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from neurosim import BuildError, Param, Port, register_group
+from neurosim import BuildError, Output, Param, Port, register_group
 from neurosim.data import data_path
 
 from .base import SequenceSource
@@ -216,6 +216,17 @@ class Nordland(SequenceSource):
         "reference_season": Param("summer", str, doc="season whose video runs in real time"),
         **SequenceSource.params,
     }
+    outputs = {
+        "image": Output("frame in [0, 1], (32, 64) grey by default (or as `color` / `size` say)", np.float32),
+        "frame": Output("frame number N (video second)", np.int64),
+        "timestamp": Output("s of the video", np.float64),
+        "pose": Output("x east m, y north m, θ rad; with `gps`", np.float32, optional=True),
+        "delta": Output("Δs m, Δθ rad since the previous step; with `gps`", np.float32, optional=True),
+        "odometry": Output("v m/s, ω rad/s (per video second) since the previous step; with `gps`",
+                           np.float32, optional=True),
+        "gps_time": Output("s since the first GPS fix; with `gps`", np.float64, optional=True),
+        "gt_valid": Output("a GPS fix lies within 5 s; with `gps`", np.bool_, optional=True),
+    }
     main_output = "image"
 
     def setup(self, inputs):
@@ -235,9 +246,9 @@ class Nordland(SequenceSource):
             shape = self._images.shape
         self.shape = shape
         self._columns = {"frame": numbers[sel][:, None], "timestamp": numbers[sel].astype(np.float64)[:, None]}
-        ports = {"image": Port(shape, np.float32, "frame in [0, 1]"),
-                 "frame": Port((1,), np.int64, "frame number N (video second)"),
-                 "timestamp": Port((1,), np.float64, "s of the video")}
+        ports = {"image": Port(shape, np.float32),
+                 "frame": Port((1,), np.int64),
+                 "timestamp": Port((1,), np.float64)}
         if self.p.gps:
             align = align_season(root, self.p.season, self.p.alignment, self.p.gps_offset,
                                  self.p.reference_season, tuple(self.p.origin), self.p.max_bad_rows)
@@ -257,11 +268,11 @@ class Nordland(SequenceSource):
                 "odometry": gt["odometry"].astype(np.float32), "gps_time": gt["gps_time"][:, None],
                 "gt_valid": gt["gt_valid"][:, None]})
             ports.update({
-                "pose": Port((3,), np.float32, "x east m, y north m, θ rad"),
-                "delta": Port((2,), np.float32, "Δs m, Δθ rad since the previous step"),
-                "odometry": Port((2,), np.float32, "v m/s, ω rad/s since the previous step"),
-                "gps_time": Port((1,), np.float64, "s since the first GPS fix"),
-                "gt_valid": Port((1,), np.bool_, "a GPS fix lies within 5 s")})
+                "pose": Port((3,), np.float32),
+                "delta": Port((2,), np.float32),
+                "odometry": Port((2,), np.float32),
+                "gps_time": Port((1,), np.float64),
+                "gt_valid": Port((1,), np.bool_)})
         return ports
 
     def emit(self, k):
@@ -293,6 +304,13 @@ class NordlandGPSSource(SequenceSource):
                       doc="steps per second of GPS time (null: one step per fix)"),
         **SequenceSource.params,
     }
+    outputs = {
+        "pose": Output("x east m, y north m, θ rad", np.float32),
+        "delta": Output("Δs m, Δθ rad since the previous step", np.float32),
+        "odometry": Output("v m/s, ω rad/s since the previous step", np.float32),
+        "timestamp": Output("s since the first GPS fix", np.float64),
+        "gt_valid": Output("a fix lies within 1.5 steps", np.bool_),
+    }
     main_output = "odometry"
 
     def setup(self, inputs):
@@ -313,11 +331,11 @@ class NordlandGPSSource(SequenceSource):
             "pose": np.concatenate([od["xy"], wrap_angle(od["theta"])[:, None]], axis=1).astype(np.float32),
             "delta": delta.astype(np.float32), "odometry": rates.astype(np.float32),
             "timestamp": t[:, None], "gt_valid": (od["fix_age"] <= 1.5 * step)[:, None]}
-        return {"pose": Port((3,), np.float32, "x east m, y north m, θ rad"),
-                "delta": Port((2,), np.float32, "Δs m, Δθ rad since the previous step"),
-                "odometry": Port((2,), np.float32, "v m/s, ω rad/s since the previous step"),
-                "timestamp": Port((1,), np.float64, "s since the first GPS fix"),
-                "gt_valid": Port((1,), np.bool_, "a fix lies within 1.5 steps")}
+        return {"pose": Port((3,), np.float32),
+                "delta": Port((2,), np.float32),
+                "odometry": Port((2,), np.float32),
+                "timestamp": Port((1,), np.float64),
+                "gt_valid": Port((1,), np.bool_)}
 
     @classmethod
     def example_size(cls):

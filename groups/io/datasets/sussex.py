@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from neurosim import BuildError, Param, Port, register_group
+from neurosim import BuildError, Output, Param, Port, register_group
 from neurosim.data import data_path
 
 from .base import SequenceSource
@@ -157,6 +157,15 @@ class SussexRouteSource(SequenceSource):
                                doc="IMU heading changes faster than this are glitches (Δθ = 0)"),
         **SequenceSource.params,
     }
+    outputs = {
+        "pose": Output("x east m, y north m (minus origin), θ rad (direction of travel)", np.float32),
+        "compass": Output("IMU heading + offset, rad counter-clockwise from east", np.float32),
+        "delta": Output("Δs m, Δθ rad since the previous step", np.float32),
+        "odometry": Output("v m/s, ω rad/s since the previous step", np.float32),
+        "timestamp": Output("s since the first row", np.float64),
+        "gps_quality": Output("NMEA fix quality (4 RTK fixed, 5 float, 2 DGPS)", np.int64),
+        "index": Output("row", np.int64),
+    }
     main_output = "odometry"
 
     def setup(self, inputs):
@@ -188,13 +197,13 @@ class SussexRouteSource(SequenceSource):
             "pose": pose.astype(np.float32), "compass": compass[:, None].astype(np.float32),
             "delta": delta.astype(np.float32), "odometry": rates_from_increments(delta, t).astype(np.float32),
             "timestamp": t[:, None], "gps_quality": route.quality[sel][:, None], "index": sel[:, None]}
-        return {"pose": Port((3,), np.float32, "x east m, y north m (minus origin), θ rad"),
-                "compass": Port((1,), np.float32, "IMU heading + offset, rad counter-clockwise from east"),
-                "delta": Port((2,), np.float32, "Δs m, Δθ rad since the previous step"),
-                "odometry": Port((2,), np.float32, "v m/s, ω rad/s since the previous step"),
-                "timestamp": Port((1,), np.float64, "s since the first row"),
-                "gps_quality": Port((1,), np.int64, "NMEA fix quality (4 RTK fixed, 5 float, 2 DGPS)"),
-                "index": Port((1,), np.int64, "row")}
+        return {"pose": Port((3,), np.float32),
+                "compass": Port((1,), np.float32),
+                "delta": Port((2,), np.float32),
+                "odometry": Port((2,), np.float32),
+                "timestamp": Port((1,), np.float64),
+                "gps_quality": Port((1,), np.int64),
+                "index": Port((1,), np.int64)}
 
     @classmethod
     def example_size(cls):

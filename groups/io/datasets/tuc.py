@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from neurosim import BuildError, Param, Port, register_group
+from neurosim import BuildError, Output, Param, Port, register_group
 from neurosim.data import data_path
 
 from .base import SequenceSource
@@ -184,6 +184,15 @@ class TUCLogSource(SequenceSource):
                            doc="rows of the loops output (null: the most proposals any step gets)"),
         **SequenceSource.params,
     }
+    outputs = {
+        "odometry": Output("v m/s, ω rad/s since the previous step", np.float32),
+        "delta": Output("Δs m, Δθ rad since the previous step", np.float32),
+        "pose": Output("ground truth x m, y m, yaw rad", np.float32),
+        "timestamp": Output("s", np.float64),
+        "loops": Output("[t2 s, similarity, step of t2] per loop proposal (max_loops, 3)", np.float32),
+        "n_loops": Output("proposals this step", np.int64),
+        "index": Output("odometry row", np.int64),
+    }
     main_output = "odometry"
 
     def setup(self, inputs):
@@ -213,13 +222,13 @@ class TUCLogSource(SequenceSource):
             "loops": table.astype(np.float32), "n_loops": counts[:, None].astype(np.int64),
             "index": sel[:, None]}
         width = table.shape[1]
-        return {"odometry": Port((2,), np.float32, "v m/s, ω rad/s since the previous step"),
-                "delta": Port((2,), np.float32, "Δs m, Δθ rad since the previous step"),
-                "pose": Port((3,), np.float32, "ground truth x m, y m, yaw rad"),
-                "timestamp": Port((1,), np.float64, "s"),
-                "loops": Port((width, 3), np.float32, "[t2 s, similarity, step of t2] per proposal"),
-                "n_loops": Port((1,), np.int64, "proposals this step"),
-                "index": Port((1,), np.int64, "odometry row")}
+        return {"odometry": Port((2,), np.float32),
+                "delta": Port((2,), np.float32),
+                "pose": Port((3,), np.float32),
+                "timestamp": Port((1,), np.float64),
+                "loops": Port((width, 3), np.float32),
+                "n_loops": Port((1,), np.int64),
+                "index": Port((1,), np.int64)}
 
     @classmethod
     def example_size(cls):

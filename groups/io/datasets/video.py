@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from neurosim import BuildError, Param, Port, SimulationError, register_group
+from neurosim import BuildError, Output, Param, Port, SimulationError, register_group
 
 from .base import SequenceSource
 from .image_folder import IMAGE_PARAMS, _to_float, resize
@@ -115,6 +115,11 @@ class Video(SequenceSource):
                      doc="frame rate for the timestamp (null: from the file)"),
         **SequenceSource.params,
     }
+    outputs = {
+        "image": Output("frame in [0, 1], (H, W) grey or (H, W, 3) RGB", np.float32),
+        "timestamp": Output("k / fps s (fps from the file, the `fps` param, or 1)", np.float64),
+        "index": Output("frame number k in the file", np.int64),
+    }
     main_output = "image"
 
     def setup(self, inputs):
@@ -137,9 +142,9 @@ class Video(SequenceSource):
                 self.frames[j] = self._frame(i)
         fps = self.p.fps or self.reader.fps() or 1.0
         self._columns = {"timestamp": (idx / fps)[:, None], "index": idx[:, None]}
-        return {"image": Port(first.shape, np.float32, "frame in [0, 1]"),
-                "timestamp": Port((1,), np.float64, "s"),
-                "index": Port((1,), np.int64, "frame number in the file")}
+        return {"image": Port(first.shape, np.float32),
+                "timestamp": Port((1,), np.float64),
+                "index": Port((1,), np.int64)}
 
     def _frame(self, i: int) -> np.ndarray:
         f = _as_float(self.reader.read(i), self.p.color, self.p.size)

@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from neurosim import BuildError, EndOfData, Group, Input, Param, Port, SpecError, register_group
+from neurosim import BuildError, EndOfData, Group, Input, Output, Param, Port, SpecError, register_group
 
 from . import robot as rb
 from .description import Distractor, World, load_world
@@ -116,6 +116,11 @@ class Robot(Group):
     }
     roles = {"action": Input(doc="action mode: (v, ω) or (direction, [speed]), read with delay 1",
                              dtype="number", ndim=1)}
+    outputs = {
+        "pose": Output("ground truth x (m), y (m), heading θ (rad, [0, 2π), CCW from +x)", np.float64),
+        "odometry": Output("measured v (m/s), ω (rad/s) of the last step (zero at step 0)", np.float64),
+        "time": Output("time of the frame (s)", np.float64),
+    }
     state = ("pose_now", "cursor")
     main_output = "pose"
     parallel_safe = False        # a few scalar operations per step: not worth a thread
@@ -168,9 +173,7 @@ class Robot(Group):
         self.pose_now = self.start_pose.copy()
         self.cursor = 0
         self.shape = (3,)
-        return {"pose": Port(3, np.float64, "x (m), y (m), heading θ (rad, [0, 2π), CCW from +x)"),
-                "odometry": Port(2, np.float64, "measured v (m/s), ω (rad/s) of the last step"),
-                "time": Port(1, np.float64, "time of the frame (s)")}
+        return {"pose": Port(3, np.float64), "odometry": Port(2, np.float64), "time": Port(1, np.float64)}
 
     def _trajectory(self) -> rb.Trajectory:
         p, w = self.p, self.world
@@ -344,6 +347,14 @@ class Panorama(Group):
     roles = {"pose": Input(doc="robot pose (x m, y m, θ rad), e.g. from io.robot.pose", dtype="number", size=3),
              "time": Input(doc="time in seconds (moves the distractors), e.g. io.robot.time",
                            dtype="number", size=1)}
+    outputs = {
+        "image": Output("panorama (H, W) grey or (H, W, 3) RGB in [0, 1], row 0 at the top, column 0 ahead "
+                        "(frame: world — at the compass' azimuth 0)", np.float32),
+        "heading": Output("compass heading ĥ (rad, [0, 2π), CCW from +x)", np.float64),
+        "azimuth": Output("world azimuth of each column as the compass sees it (rad)", np.float32),
+        "elevation": Output("elevation of each row (rad)", np.float32),
+        "visible": Output("1 where the column is not occluded, else 0", np.float32),
+    }
     main_output = "image"
 
     @classmethod
@@ -375,11 +386,9 @@ class Panorama(Group):
             self.fixed_pose = np.array([s[0], s[1], math.radians(s[2])])
         self._rel = -np.arange(p.width) * self.renderer.dalpha       # column azimuths relative to column 0
         self.shape = (p.height, p.width) + ((3,) if p.colour else ())
-        return {"image": Port(self.shape, np.float32, "panorama in [0, 1], row 0 at the top, column 0 ahead"),
-                "heading": Port(1, np.float64, "compass heading ĥ (rad, [0, 2π), CCW from +x)"),
-                "azimuth": Port(p.width, np.float32, "world azimuth of each column as the compass sees it (rad)"),
-                "elevation": Port(p.height, np.float32, "elevation of each row (rad)"),
-                "visible": Port(p.width, np.float32, "1 where the column is not occluded, else 0")}
+        return {"image": Port(self.shape, np.float32), "heading": Port(1, np.float64),
+                "azimuth": Port(p.width, np.float32), "elevation": Port(p.height, np.float32),
+                "visible": Port(p.width, np.float32)}
 
     def init(self):
         self.out["elevation"][:] = self.renderer.elevation
