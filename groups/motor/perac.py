@@ -57,6 +57,7 @@ class PlaceAction(Group):
         "place": Output("the winning cell k* (−1: none)", np.int64),
     }
     state = ("actions", "learned")
+    memory = "the action associated with each learned place (PerAc's sensory–motor conditioning)"
 
     def setup(self, inputs):
         n = int(np.prod(inputs["places"][0].shape))

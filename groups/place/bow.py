@@ -204,6 +204,7 @@ class BowWhat(Group):
         "learn": Input(topologies=("modulation",), doc="> 0 allows recruitment (absent: always)"),
     }
     state = ("W",)
+    memory = "the landmark prototypes W (bag-of-words histograms), recruited one-shot"
     recruits = True
     default_size = 512
     outputs = {

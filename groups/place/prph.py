@@ -83,6 +83,7 @@ class WhatWhere(Group):
     recruits = True
     default_size = 8192
     state = ("a", "b", "c", "m", "q")
+    memory = "the learned (landmark, azimuth, elevation) triplets and their short-term memory: the sparse form of the tensor PrPh ⊗"
     state_version = 2   # (1 also saved the step of the last exploration, now the engine's iteration)
     outputs = {
         "out": Output("m_j, triplet activities", np.float32),
@@ -227,6 +228,7 @@ class WhatWhereTensor(Group):
         "valid": _ROLES["valid"],
     }
     state = ("m", "q")
+    memory = "the short-term memory of the full tensor (the reference form; no weights to learn)"
     state_version = 2   # (1 also saved the step of the last exploration, now the engine's iteration)
     outputs = {"out": Output("M, the tensor of triplet activities (N_Pr, N_θ, N_φ)", np.float32)}
 

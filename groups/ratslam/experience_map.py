@@ -143,6 +143,7 @@ class ExperienceMap(Group):
              "rel_rad": Input(required=False, size=1, dtype="float", doc="heading offset of the view match")}
     state = ("ex", "ey", "eth", "epc", "evt", "n_exp", "lfrom", "lto", "ld", "lhead", "lface", "order",
              "n_links", "accum", "cur", "prev_vt")
+    memory = "the experiences and the transitions between them: a graph that grows, relaxed in place"
     main_output = "pose"
     outputs = {
         "nodes": Output("experience poses [x m, y m, θ rad] (max_experiences, 3)", np.float32),

@@ -291,6 +291,7 @@ class SiftBagOfWords(Group):
         "n_keypoints": Output("SIFT key-points in the image", np.int32),
     }
     state = ("vocabulary",)
+    memory = "the visual vocabulary (k-means centres of SIFT descriptors), learned from images at build time"
     main_output = "histograms"
     parallel_safe = True      # OpenCV releases the GIL in detectAndCompute
 

@@ -129,3 +129,16 @@ def test_sigterm_stops_cleanly_and_saves(tmp_path):
     assert "signal" in stdout
     m = json.loads((ck / "manifest.json").read_text())
     assert m["step"] > 0
+
+
+def test_list_says_where_a_types_memory_lives(capsys):
+    assert main(["list", "basic.prototypes"]) == 0
+    text = capsys.readouterr().out
+    assert "memory:\n    on the weights of its incoming links (in), by their rule" in text
+    assert main(["list", "place.pr_batch"]) == 0
+    text = capsys.readouterr().out
+    assert "in its own state (prototypes): the landmark prototypes" in text
+    assert main(["list", "neocortex.minicolumns"]) == 0
+    text = capsys.readouterr().out
+    assert "rules (checked when the file is read):\n    k_min (…) must not exceed k_max (…)" in text
+    assert "winners int32[" in text     # outputs from the class declaration, with their dtype
