@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from neurosim import BuildError, Group, Input, Output, Param, Port, register_group
+from neurosim import BuildError, Constraint, Group, Input, Output, Param, Port, register_group
 
 from ..vision.focus import DogMaximaWork, gaussian_window
 from ..vision.gist import _GABOR
@@ -159,6 +159,8 @@ class CameraViews(Group):
         "blocks": Param(False, bool, doc="also output the κ-block means (for place.cxt_gist_views)"),
         **_GABOR_PARAMS,
     }
+    constraints = (Constraint(("n_views", "max_views"), lambda p: p.n_views <= p.max_views,
+                              "n_views={n_views} exceeds max_views={max_views}"),)
     roles = {
         "image": Input(required=True, ndim=(2, 3), dtype="float",
                        doc="360° panorama, RGB (H, W, 3) or grey (H, W), in [0, 1]"),
@@ -190,8 +192,6 @@ class CameraViews(Group):
         if p.view_width > w:
             raise BuildError(f"group '{self.name}': view_width={p.view_width} px is wider than the "
                              f"{w}-column panorama")
-        if p.n_views > p.max_views:
-            raise BuildError(f"group '{self.name}': n_views={p.n_views} exceeds max_views={p.max_views}")
         k = p.kappa
         self._hw = (h, w)
         hk, wk = h // k, w // k
