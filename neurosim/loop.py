@@ -136,8 +136,7 @@ class RunLoop:
             self.stop_reason = reason
 
     def _on_signal(self, signum, frame):
-        self.request_stop("signal")
-        self.net.request_stop()
+        self.net.request_stop("signal")
 
     def run(self) -> Outcome:
         net = self.net
@@ -157,7 +156,7 @@ class RunLoop:
                 started.append(ob)
             for i in range(self.steps):
                 if net.stop_requested:
-                    self.request_stop("signal" if net.stopped_by_signal else "stopped by request")
+                    self.request_stop(net.stop_requested)
                 for ob in self.observers:
                     ob.before_step(self, net.step_count)
                 # a step whose sources are already computing is finished, not dropped

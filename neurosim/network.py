@@ -55,7 +55,7 @@ class Network:
         self.step_count = 0
         self.groups: dict[str, Group] = {}
         self.links: list[InputLink] = []
-        self._stop_requested = False
+        self._stop_requested: str | None = None
         self.scheduler = Scheduler(threads, min_parallel_us=min_parallel_us)
         self.scheduler.read = self.read
         self.prefetcher = None
@@ -277,19 +277,20 @@ class Network:
             raise outcome.error
         return outcome.steps
 
-    def _request_stop(self, signum, frame):
-        self._stop_requested = True
-
-    def request_stop(self) -> None:
-        self._stop_requested = True
+    def request_stop(self, reason: str = "stopped by request") -> None:
+        """Stop the run after the step being computed (from a callback, another
+        thread or a signal handler); the first reason is kept."""
+        if self._stop_requested is None:
+            self._stop_requested = reason
 
     @property
-    def stop_requested(self) -> bool:
+    def stop_requested(self) -> str | None:
+        """Why a stop was requested (None: it was not)."""
         return self._stop_requested
 
     @property
     def stopped_by_signal(self) -> bool:
-        return self._stop_requested
+        return self._stop_requested == "signal"
 
     @property
     def plan(self) -> Plan | None:
