@@ -89,7 +89,10 @@ class Recording(Observer):
 
     def start(self, loop):
         from .record import Recorder
-        self.recorder = Recorder(self.out_dir, self.items, chunk=self.chunk)
+        try:
+            self.recorder = Recorder(self.out_dir, self.items, chunk=self.chunk)
+        except OSError as e:   # e.g. --out names an existing file, or a read-only folder
+            raise BuildError(f"{self.out_dir}: cannot write the recordings there ({e.strerror or e})") from None
 
     def after_step(self, loop, step):
         self.recorder.record(step)
@@ -183,10 +186,10 @@ class RunLoop:
                 pf.settle()
             for sig, h in old.items():
                 signal.signal(sig, h)
-        elapsed = time.perf_counter() - t0
-        outcome = Outcome(done, start, net.step_count, stopped, error, round(elapsed, 4),
-                          round((done - 1) / (time.perf_counter() - t1), 2) if t1 is not None and done > 1
-                          and time.perf_counter() > t1 else None, net.plan.parallel_generations())
+        t_end = time.perf_counter()
+        steady = round((done - 1) / (t_end - t1), 2) if done > 1 and t_end > t1 else None
+        outcome = Outcome(done, start, net.step_count, stopped, error, round(t_end - t0, 4), steady,
+                          net.plan.parallel_generations())
         end_error = None
         for ob in started:
             try:

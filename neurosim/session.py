@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import __version__, checkpoint
+from .errors import BuildError
 from .loop import Progress, Recording, RunLoop
 from .network import Network, build
 from .spec import NetworkSpec
@@ -46,6 +47,9 @@ def run(spec: NetworkSpec, *, steps: int | None, seed: int = 0, out_dir: Path | 
     with a recorder (when ``out_dir``) and ``observers``, write the manifest and
     save the state (unless the run failed: a failed step may have left groups
     half-updated, so the saved state is kept intact)."""
+    if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
+        raise BuildError(f"--out {out_dir}: this is a file; the run needs a folder for its recordings "
+                         f"and manifest")
     t_start = time.perf_counter()
     net = build(spec, seed=seed, threads=threads, check_finite=check_finite, prefetch=prefetch)
     try:

@@ -142,3 +142,11 @@ def test_list_says_where_a_types_memory_lives(capsys):
     text = capsys.readouterr().out
     assert "rules (checked when the file is read):\n    k_min (…) must not exceed k_max (…)" in text
     assert "winners int32[" in text     # outputs from the class declaration, with their dtype
+
+
+def test_out_naming_a_file_is_a_clear_error(tmp_path, capsys):
+    f = tmp_path / "notes.txt"
+    f.write_text("keep me")
+    assert main(["run", DEMO, "--steps", "3", "--out", str(f), "--no-progress"]) == 2
+    assert "this is a file; the run needs a folder" in capsys.readouterr().err
+    assert f.read_text() == "keep me"
