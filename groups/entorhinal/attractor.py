@@ -26,10 +26,10 @@ convolution is three 1-D ones — x and y through each axis' circulant
 eigenbasis, keeping the frequencies whose eigenvalue is above 1e-9 of the
 largest (29 of 100 for σ = 7 cells; the rest is below float32 rounding), θ as
 a direct 18 × 18 circulant product — in numba on float32, on the sub-grid of
-the occupied x rows × y columns; or ``fft``: a float32 real FFT with the
-kernel spectrum precomputed. Measured in one run at 100×100×18
-(``tools/bench_mcn.py``): 1.7 ms vs 4.6 ms per step with 12 packets, 3.3 ms
-vs 7.4 ms for the convolution alone on the whole torus.
+the occupied x rows × y columns (the default because it beats the FFT at the
+paper's 100 × 100 × 18: ``python tools/bench.py mcn``, keys ``gcn_dense_*``
+and ``gcn_full_torus_conv_*``; figures in README.md); or ``fft``: a float32
+real FFT with the kernel spectrum precomputed.
 
 Every kernel has a plain-numpy reference (``*_reference``) used by the tests.
 """
@@ -39,6 +39,8 @@ import math
 
 import numpy as np
 from numba import njit
+
+from neurosim.kernels import dot_f32, fma
 
 
 def _fft():
@@ -158,10 +160,13 @@ class SeparableFactors:
         self.ranks = (ux.shape[1], uy.shape[1])
 
 
-@njit(nogil=True, cache=True, fastmath=True)
+@njit(nogil=True, cache=True)
 def _matmul_rows(a, b, out):
     """out (r, m) = a (r, n) @ b (n, m) in axpy form over the contiguous rows of
-    b (long rows: the inner loop vectorises)."""
+    b (long rows: the inner loop vectorises): out[p, k] = fma(a[p, i], b[i, k],
+    out[p, k]) for i = 0 … n−1 in order — explicit fused multiply–adds
+    (:func:`neurosim.kernels.fma`), no fastmath, so the bits do not depend on how
+    LLVM compiled the caller."""
     m = b.shape[1]
     for p in range(a.shape[0]):
         o = out[p]
@@ -171,10 +176,10 @@ def _matmul_rows(a, b, out):
             w = a[p, i]
             bi = b[i]
             for k in range(m):
-                o[k] += w * bi[k]
+                o[k] = fma(w, bi[k], o[k])
 
 
-@njit(nogil=True, cache=True, fastmath=True)
+@njit(nogil=True, cache=True)
 def separable_convolve(b, occ_x, n_ox, occ_y, n_oy, fwd_x, back_x, fwd_y, back_y, circ_t, work, out):
     """c = K ⊛ b (circular, 3-D, the separable kernel of :class:`SeparableFactors`,
     float32) on the occupied sub-grid: b (N_x, N_y, N_θ) is zero outside the x
@@ -220,11 +225,9 @@ def separable_convolve(b, occ_x, n_ox, occ_y, n_oy, fwd_x, back_x, fwd_y, back_y
     for p in range(rx):
         _matmul_rows(ay, p1[p], p2[p])
         for qq in range(ry):
+            row = p2[p, qq]
             for l in range(nt):
-                acc = np.float32(0.0)
-                for l2 in range(nt):
-                    acc += circ_t[l, l2] * p2[p, qq, l2]
-                p3[p, qq, l] = acc
+                p3[p, qq, l] = dot_f32(circ_t[l], row)     # (SIMD, in an order fixed by the code)
         _matmul_rows(by, p3[p], q[p])
     _matmul_rows(bx, q.reshape(rx, m), out[:s0].reshape(n_ox, m))
 

@@ -31,40 +31,29 @@ linear in the columns and connections learned):
   with c/|F_j| ≥ θ (``ff_thr``), |F_j ∩ I| ≤ q − |(U_g ∩ I) − F_j|_seen (set difference), so a
   column is dropped as soon as the bits of U_g ∩ I already read outside F_j
   exceed q − t_j. U_g ∩ I is compressed to U-relative coordinates line by line
-  (software PEXT, a byte table) only as far as some column of the group still
-  needs (the table indices of four bytes are built at once in one word; the
-  PEXT instruction is microcoded on this Zen 1 CPU, 3× slower than the table);
+  (software PEXT, a byte table, rather than the PEXT instruction, which AMD
+  CPUs before Zen 3 microcode) only as far as some column of the group still
+  needs (the table indices of four bytes are built at once in one word);
   line 0 is read for all the group's columns from their contiguous rows,
-  later lines for the survivors; survivors are counted to the end. Random 25 %-dense columns are
-  dropped after 1–2 lines (1.38 line reads, ~88 B per column; ~26 ns per column
-  on this box, of which the software PEXT ~10 and the group's |U_g ∩ I| ~1.3)
-  instead of 128 words (1 KiB, ~90 ns, memory-bound): at 250,000 columns (5,000
-  random frames of tools/bench_mcn.py, idle machine) 6.3 ms against 22.0 ms for
-  the bitsets, 3.5 ms on 2 threads (``threads``), identical candidates. The
-  kernels index with uint64 (flat views of the 2-D arrays): numba tests every
-  signed index for wrap-around, which cost 10 % here. The software PEXT is
-  bound by its ALU work (~70 operations a word): keeping the partial word in a
-  register instead of read-modify-writes of qb, or extracting the table
-  indices through byte views of a scratch word, measured 0.94–0.95×.
-  ``layout='bitset'`` keeps the
+  later lines for the survivors; survivors are counted to the end. On dense
+  random codes most columns are ruled out within their first lines instead of
+  after all 128 words of a bitset row, which makes the scan cheaper than the
+  bitsets' popcounts even though it stays linear in the columns (identical
+  candidates). With ``threads`` > 1 the groups are split into chunks scanned
+  in parallel and joined in order (same candidates). The kernels index with
+  uint64 (flat views of the 2-D arrays): numba tests every signed index for
+  wrap-around. The software PEXT is bound by its ALU work (~70 operations a
+  word). ``layout='bitset'`` keeps the
   previous storage (``ff_bits``, one packed input-space row per column; popcount
-  of AND-ed words) for comparison. An inverted index (for each input bit, the
-  columns connected to it) was 6× slower than the bitsets: with 25 %-dense
-  codes every active bit reaches ~n_conn/|I| ≈ 10 % of all columns (Σ fan-out
-  ≈ 200 scattered increments per column per frame). A fixed-width uint16 index
-  array would be 1,600 B per column, more than the bitset. Also measured
-  (exact, identical candidates, same run, loaded box; not kept): a transposed
-  "bit-sliced" group layout — per bit of U_g a 64-bit mask of the group's
-  columns, counted for all columns at once by carry-save adders, no PEXT —
-  0.8× the speed of the grouped kernel on Nordland codes and 1.0× on random
-  ones (the group is read until its *last* column is ruled out, and 16 KiB
-  per group instead of 12.8); converting U_g ∩ I by a gather from a byte
-  vector of the input through a stored index list of U_g: 0.93× the software
-  PEXT; a pruning test every half line: 0.85×; line 0 of every column in one
-  contiguous array with software prefetch of the survivors' next line: 1.06×
-  (not worth a new state format). No exact layout is
+  of AND-ed words) for comparison. No inverted index (for each input bit, the
+  columns connected to it): with 25 %-dense codes every active bit reaches
+  ~n_conn/|I| ≈ 10 % of all columns (Σ fan-out ≈ 200 scattered increments per
+  column per frame), and a fixed-width uint16 index array would be 1,600 B per
+  column, more than the bitset. No exact layout is
   flat in the column count on dense random codes: every column must be read
-  far enough to rule it out, so the step stays linear in the columns;
+  far enough to rule it out, so the step stays linear in the columns (the
+  speeds of the layouts, and of the variants measured and not kept, are in
+  README.md, Benchmarks: ``python tools/bench.py mcn``);
 - PLCs: an edge pool ``plc_dst``/``plc_next`` chained from ``plc_head[cell]``
   (adjacency lists in arrays), plus ``out_deg[cell]``;
 - PSICs: an edge pool (``ps_src`` bit, ``ps_dst`` cell, ``ps_t`` creation step)
@@ -148,7 +137,7 @@ _M16 = np.uint64(0xFFFF)
 @njit(nogil=True, cache=True, inline="always")
 def _pext64(v, u, lut):
     """The bits of v at the set positions of u, packed low (software PEXT by
-    bytes: this CPU's PEXT instruction is microcoded, 3× slower). Byte i of u
+    bytes: the PEXT instruction is microcoded on AMD CPUs before Zen 3). Byte i of u
     and of v form the 16-bit index u_i·256 + v_i of the table; the indices of
     the even and of the odd bytes are built four at a time in two words."""
     x = u - ((u >> np.uint64(1)) & _M1)
@@ -721,7 +710,7 @@ class MinicolumnNetwork:
             return 0
         # 4 chunks per thread: the groups' costs differ (a lap's groups resemble the
         # current frame, another's do not), and halves by group index left one
-        # thread idle (2 threads at 5,000 frames: 3.8 → 3.5 ms random, 3.3 → 2.8 ms Nordland)
+        # thread idle (the figures: README.md, Benchmarks)
         chunks = min(self.threads if self.threads == 1 else 4 * self.threads, self.n_groups)
         if self._scratch is None or self._scratch[0].shape[0] < chunks or self._scratch[1].shape[1] < self._gmax:
             self._scratch = (np.zeros((chunks, 8 * ((self.n_input + 511) // 512) + 2), np.uint64), np.zeros((chunks, self._gmax), np.int64),

@@ -12,9 +12,11 @@ import math
 import numpy as np
 from numba import njit
 
+from neurosim.kernels import fma, l1_sum_f32
+
 
 # ----------------------------------------------------------------------------- front end
-@njit(nogil=True, cache=True, fastmath=True)
+@njit(nogil=True, cache=True)
 def block_mean_kernel(img, kappa, out):
     """out[u, v, c] = mean of img over the κ×κ block (u, v) (remainder cropped);
     ``img`` (H, W, C), ``out`` (H/κ, W/κ, C)."""
@@ -37,7 +39,7 @@ def block_mean_kernel(img, kappa, out):
                 out[u, v, c] *= inv
 
 
-@njit(nogil=True, cache=True, fastmath=True)
+@njit(nogil=True, cache=True)
 def rgb_block_grey_kernel(img, kappa, block, grey):
     """One pass over the RGB panorama: ``grey`` = BT.601 luma Y = 0.299 R + 0.587 G
     + 0.114 B at full resolution (H, W), and ``block`` (H/κ, W/κ, 3) the mean of
@@ -55,8 +57,7 @@ def rgb_block_grey_kernel(img, kappa, block, grey):
         row = img[i]
         g = grey[i]
         for j in range(w):
-            g[j] = (np.float32(0.299) * row[j, 0] + np.float32(0.587) * row[j, 1]
-                    + np.float32(0.114) * row[j, 2])
+            g[j] = fma(np.float32(0.114), row[j, 2], fma(np.float32(0.587), row[j, 1], np.float32(0.299) * row[j, 0]))
         if u >= hk:
             continue
         b = block[u]
@@ -78,7 +79,7 @@ def rgb_block_grey_kernel(img, kappa, block, grey):
                 block[u, v, c] *= inv
 
 
-@njit(nogil=True, cache=True, fastmath=True)
+@njit(nogil=True, cache=True)
 def _blur_row_wrap(src, g, pad, dst):
     """dst = g ∗ src along the row, columns wrapped (``pad``: (W + 2R,) scratch)."""
     w = src.shape[0]
@@ -96,10 +97,10 @@ def _blur_row_wrap(src, g, pad, dst):
         lo = pad[r - k:r - k + w]
         hi = pad[r + k:r + k + w]
         for j in range(w):
-            dst[j] += ck * (lo[j] + hi[j])
+            dst[j] = fma(ck, lo[j] + hi[j], dst[j])
 
 
-@njit(nogil=True, cache=True, fastmath=True)
+@njit(nogil=True, cache=True)
 def _blur_col(img, i, g, acc):
     """acc = (g ∗ img)[i, :] along the columns, rows edge-replicated."""
     h, w = img.shape
@@ -113,10 +114,10 @@ def _blur_col(img, i, g, acc):
         dn = img[min(i + k, h - 1)]
         ck = g[r + k]
         for j in range(w):
-            acc[j] += ck * (up[j] + dn[j])
+            acc[j] = fma(ck, up[j] + dn[j], acc[j])
 
 
-@njit(nogil=True, cache=True, fastmath=True)
+@njit(nogil=True, cache=True)
 def dog_decimated_kernel(img, gs, gh, out, half, half_v, lhalf, acc, row, pad, c0, c1, fx, i0, i1):
     """out[i0:i1] ≈ (G_σs ∗ img − G_σl ∗ img)[i0:i1] (columns wrapped, rows
     edge-replicated; other rows 0), the wide Gaussian at half resolution:
@@ -145,7 +146,7 @@ def dog_decimated_kernel(img, gs, gh, out, half, half_v, lhalf, acc, row, pad, c
         lu = lhalf[u]                    # upsampled along the columns once per half-resolution row
         for j in range(w):               # uint64 columns: numba tests every signed index for wrap-around
             a0 = row[np.uint64(c0[j])]
-            lu[j] = a0 + fx[j] * (row[np.uint64(c1[j])] - a0)
+            lu[j] = fma(fx[j], row[np.uint64(c1[j])] - a0, a0)
     for i in range(h):
         if i < i0 or i >= i1:
             o = out[i]
@@ -163,7 +164,7 @@ def dog_decimated_kernel(img, gs, gh, out, half, half_v, lhalf, acc, row, pad, c
         lb = lhalf[ub]
         o = out[i]
         for j in range(w):
-            o[j] = row[j] - (la[j] + fy * (lb[j] - la[j]))
+            o[j] = row[j] - fma(fy, lb[j] - la[j], la[j])
 
 
 def decimated_columns(w: int):
@@ -289,12 +290,9 @@ def ww_reset_kernel(m, touched, flag, n_touched):
     return 0
 
 
-@njit(nogil=True, cache=True, fastmath=True)
+@njit(nogil=True, cache=True)
 def _mean_abs(w, x):
-    s = np.float32(0.0)
-    for j in range(x.shape[0]):
-        s += abs(w[j] - x[j])
-    return s / np.float32(x.shape[0])
+    return l1_sum_f32(x, w) / np.float32(x.shape[0])
 
 
 @njit(nogil=True, cache=True, inline="always")
@@ -343,7 +341,7 @@ GIST_BLOCK = 8
 GIST_COARSE = 4                     # fine blocks per coarse block
 
 
-@njit(nogil=True, cache=True, fastmath=True)
+@njit(nogil=True, cache=True)
 def block_sums_kernel(x, b, out):
     """out[t] = Σ_{j = t·b}^{t·b + b − 1} x[j] (the last block may be shorter)."""
     n = x.shape[0]
@@ -354,19 +352,18 @@ def block_sums_kernel(x, b, out):
         out[t] = s
 
 
-@njit(nogil=True, cache=True, fastmath=True)
+@njit(nogil=True, cache=True)
 def gist_bounds_kernel(x, b, c, fine, coarse):
     """The fine (width b) and coarse (c fine blocks) block sums of one descriptor."""
     block_sums_kernel(x, b, fine)
     block_sums_kernel(fine, c, coarse)
 
 
-@njit(nogil=True, cache=True, fastmath=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def _l1_sum(a, b):
-    s = np.float32(0.0)
-    for j in range(a.shape[0]):
-        s += abs(a[j] - b[j])
-    return s
+    """Σ_j |a_j − b_j| in float32: :func:`neurosim.kernels.l1_sum_f32` (SIMD in an
+    order fixed by the code, the same bits in every caller)."""
+    return l1_sum_f32(a, b)
 
 
 @njit(nogil=True, cache=True)
@@ -385,7 +382,7 @@ def _insert_best(bd, bi, d, i):
     bi[q] = i
 
 
-@njit(nogil=True, cache=True, fastmath=True)
+@njit(nogil=True, cache=True)
 def gist_topk_row(proto, pfine, pcoarse_t, active, x, xfine, xcoarse, k, lb, n_pre, bd, bi, sd, si, idx, val):
     """The k best gist signatures g_i = 1 − (1/N_GD) Σ_j |w_ij − d_j| (eq. 1) of one
     image, exactly (ties: lower index first), without computing every g_i: the
@@ -445,7 +442,7 @@ def gist_topk_row(proto, pfine, pcoarse_t, active, x, xfine, xcoarse, k, lb, n_p
     return n_exact
 
 
-@njit(nogil=True, cache=True, fastmath=True)
+@njit(nogil=True, cache=True)
 def gist_panorama_kernel(proto, pfine, pcoarse_t, active, cap, X, mask, learn, reuse, k, b, c, xfine, xcoarse,
                          lb, bd, bi, top, topv, counters):
     """Eqs. (1)–(2) for the images of one panorama: each valid image v gets its k = N_cxt
@@ -557,7 +554,7 @@ def fanout_insert(fan_l, fan_w, fan_n, lnk_g, lnk_w, lnk_n, k, i, w):
     return False
 
 
-@njit(nogil=True, cache=True, fastmath=True)
+@njit(nogil=True, cache=True)
 def landmarks_panorama_kernel(proto, active, cap, X, G, view, mask, n_ld, use_context, stack, top, topv,
                               fan_l, fan_w, fan_n, lnk_g, lnk_w, lnk_n, gval, stamp, stamp_id, rt, learn,
                               reuse, keep, a_all, ww, touched, flag, n_touched, x, cand_i, cand_l, cand_s,

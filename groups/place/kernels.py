@@ -11,28 +11,30 @@ import math
 import numpy as np
 from numba import njit
 
+from neurosim.kernels import l1_sum4_f32, l1_sum_f32
+
 
 #: Gaussian σ = ρπ / (2 √(2 ln 2)): the same half-height width ρπ/2 as the linear g^ρ.
 GAUSS_FACTOR = 1.0 / (2.0 * math.sqrt(2.0 * math.log(2.0)))
 
 
 # ----------------------------------------------------------------------------- Pr
-@njit(nogil=True, cache=True, fastmath=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def l1_mean(a, b, inv):
-    """mean_j |a_j − b_j| with a float32 accumulator — the one reduction every Pr
-    kernel uses. Inlined (numba IR), so that each caller compiles the same
-    vectorised loop and all give the same value to the bit."""
-    s = np.float32(0.0)
-    for j in range(a.shape[0]):
-        s += abs(a[j] - b[j])
-    return s * inv
+    """mean_j |a_j − b_j| in float32 — the one reduction every Pr kernel uses:
+    :func:`neurosim.kernels.l1_sum_f32` (SIMD in an order fixed by the code, not
+    by fastmath), so that every caller gives the same value to the bit, compiled
+    fresh or loaded from numba's cache."""
+    return l1_sum_f32(a, b) * inv
 
 
-@njit(nogil=True, cache=True, fastmath=True)
+@njit(nogil=True, cache=True)
 def prototype_distance_kernel(w, x, active, out):
-    """out[k] = mean_j |w[k, j] − x[j]| for the ``active`` first prototypes, with
-    a float32 accumulator so that the inner loop vectorises (the engine's
-    float64 version is ~10× slower on 32×32 views; |error| < 1e-5 here)."""
+    """out[k] = mean_j |w[k, j] − x[j]| for the ``active`` first prototypes, in
+    float32 partial sums so that the loop vectorises (:func:`l1_mean`; the
+    engine's float64 version is sequential; |error| < 1e-5 here). One prototype
+    at a time: the scan of W is one memory stream (four rows at once, sharing
+    the loads of x, were slower once W is out of the caches)."""
     inv = np.float32(1.0 / w.shape[1])
     for k in range(active):
         out[k] = l1_mean(w[k], x, inv)
@@ -90,18 +92,55 @@ def recognition_kernel(dist, active, rt, keep, out):
     return winner
 
 
-@njit(nogil=True, cache=True, fastmath=True)
+@njit(nogil=True, cache=True)
+def _valid_views(valid, rows):
+    """The indices of the valid views (valid[p] > 0) into ``rows``, padded to a
+    multiple of four with the last one; returns their number (before padding)."""
+    n = 0
+    for p in range(valid.shape[0]):
+        if valid[p] > 0.0:
+            rows[n] = p
+            n += 1
+    for i in range(n, (n + 3) // 4 * 4):
+        rows[i] = rows[n - 1]
+    return n
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _distances_all_views(wk, k, views, rows, nv, inv, out):
+    """out[p, k] = l1_mean(wk, views[p]) for the views rows[:nv] (padded to a
+    multiple of four), four views per load of the prototype row: the same bits
+    as :func:`l1_mean` one view at a time."""
+    for g in range(0, nv, 4):
+        p0 = rows[g]
+        p1 = rows[g + 1]
+        p2 = rows[g + 2]
+        p3 = rows[g + 3]
+        s0, s1, s2, s3 = l1_sum4_f32(wk, views[p0], views[p1], views[p2], views[p3])
+        out[p0, k] = s0 * inv
+        if g + 1 < nv:
+            out[p1, k] = s1 * inv
+        if g + 2 < nv:
+            out[p2, k] = s2 * inv
+        if g + 3 < nv:
+            out[p3, k] = s3 * inv
+
+
+@njit(nogil=True, cache=True)
 def batch_distance_kernel(w, views, valid, active, out):
     """out[p, k] = mean_j |w[k, j] − views[p, j]| for the valid views p and the
     ``active`` first prototypes, reading each prototype once for all the views
-    (the panorama's views stay in cache: the scan of W is memory bound)."""
+    (the panorama's views stay in cache: the scan of W is memory bound), the
+    views four at a time (:func:`neurosim.kernels.l1_sum4_f32`: the same bits
+    as :func:`prototype_distance_kernel`)."""
     m = w.shape[1]
     inv = np.float32(1.0 / m)
-    n_views = views.shape[0]
+    rows = np.empty(views.shape[0] + 3, np.int64)
+    nv = _valid_views(valid, rows)
+    if nv == 0:
+        return
     for k in range(active):
-        for p in range(n_views):
-            if valid[p] > 0.0:
-                out[p, k] = l1_mean(w[k], views[p], inv)
+        _distances_all_views(w[k], k, views, rows, nv, inv, out)
 
 
 #: Blocks of the L1 lower bounds that prune the landmark scan
@@ -113,8 +152,8 @@ def batch_distance_kernel(w, views, valid, active, out):
 FINE_BLOCK = (4, 2)
 COARSE_BLOCK = (8, 4)
 #: The distance written for a landmark the pruned scan proved not to be among the
-#: ``keep`` nearest (its L_k is 0 after the soft competition either way). Finite:
-#: the kernels are compiled with fastmath, which assumes no infinities.
+#: ``keep`` nearest (its L_k is 0 after the soft competition either way). Finite,
+#: so that what is computed from it (1 − d − RT, the bounds' comparisons) stays finite.
 PRUNED = np.float32(1e30)
 
 
@@ -174,12 +213,12 @@ def _insert_top(top, keep, d):
     top[i] = d
 
 
-@njit(nogil=True, cache=True, fastmath=True)
+@njit(nogil=True, cache=True)
 def pruned_distance_kernel(w, wfine, wcoarse, views, vfine, vcoarse, valid, active, keep, lbc, top, seeds,
                            out):
     """out[p, k] = mean_j |w_kj − views_pj| (exactly the value of
     :func:`prototype_distance_kernel`) for every learned landmark k < ``active``
-    that can be among the ``keep`` nearest of the valid view p; ``PRUNED`` (+∞) for
+    that can be among the ``keep`` nearest of the valid view p; ``PRUNED`` (1e30) for
     the others, which the soft competition of :func:`recognition_kernel` zeroes
     anyway (their L_k is below the keep-th best or at 0).
 
@@ -195,23 +234,28 @@ def pruned_distance_kernel(w, wfine, wcoarse, views, vfine, vcoarse, valid, acti
     m = w.shape[1]
     inv = np.float32(1.0 / m)
     n_views = views.shape[0]
-    nf = wfine.shape[1]
-    nc = wcoarse.shape[1]
     if keep >= active:                        # every landmark is kept: all distances
-        for k in range(active):
-            for p in range(n_views):
-                if valid[p] > 0.0:
-                    out[p, k] = l1_mean(w[k], views[p], inv)
+        rows = np.empty(n_views + 3, np.int64)
+        nv = _valid_views(valid, rows)
+        if nv > 0:
+            for k in range(active):
+                _distances_all_views(w[k], k, views, rows, nv, inv, out)
         return
-    # pass 1: the coarse lower bounds of every (view, landmark)
-    for k in range(active):
+    # pass 1: the coarse lower bounds of every (view, landmark), four landmarks per load of the view's
+    k4 = active // 4 * 4
+    for k in range(0, k4, 4):
         for p in range(n_views):
             if valid[p] <= 0.0:
                 continue
-            s = np.float32(0.0)
-            for c in range(nc):
-                s += abs(wcoarse[k, c] - vcoarse[p, c])
-            lbc[p, k] = s * inv
+            s0, s1, s2, s3 = l1_sum4_f32(vcoarse[p], wcoarse[k], wcoarse[k + 1], wcoarse[k + 2], wcoarse[k + 3])
+            lbc[p, k] = s0 * inv
+            lbc[p, k + 1] = s1 * inv
+            lbc[p, k + 2] = s2 * inv
+            lbc[p, k + 3] = s3 * inv
+    for k in range(k4, active):
+        for p in range(n_views):
+            if valid[p] > 0.0:
+                lbc[p, k] = l1_sum_f32(vcoarse[p], wcoarse[k]) * inv
     # pass 2: seed each view's keep best with the landmarks of the smallest bounds
     for p in range(n_views):
         if valid[p] <= 0.0:
@@ -245,10 +289,7 @@ def pruned_distance_kernel(w, wfine, wcoarse, views, vfine, vcoarse, valid, acti
             lim = top[p, keep - 1] * np.float32(1.0001) + np.float32(1e-6)
             if lbc[p, k] > lim:
                 continue
-            s = np.float32(0.0)
-            for b in range(nf):
-                s += abs(wfine[k, b] - vfine[p, b])
-            if s * inv > lim:
+            if l1_sum_f32(wfine[k], vfine[p]) * inv > lim:
                 continue
             d = l1_mean(w[k], views[p], inv)
             out[p, k] = d

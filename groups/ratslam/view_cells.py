@@ -23,6 +23,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim.kernels import l1_sum4_f32
 
 #: d(k) reported for templates not compared (not yet stored, or rejected by the
 #: mean prefilter): larger than any mean absolute difference of [0, 1] images.
@@ -59,7 +60,7 @@ def shifted_views(view, shift, step, panoramic, V):
                 V[0, j * ny + r] = view[r, shift + j]
 
 
-@njit(nogil=True, cache=True, fastmath=True)
+@njit(nogil=True, cache=True)
 def exact_kernel(T, cand, nc, V, n_off, t_step, count, d_out):
     """Eqs. 9–10 in float32 over the candidate templates ``cand[:nc]`` (in
     template order; ``cand`` holds at least ⌈nc/4⌉·4 entries, the tail is
@@ -69,22 +70,22 @@ def exact_kernel(T, cand, nc, V, n_off, t_step, count, d_out):
 
     with V from :func:`shifted_views` (u = 1 when it holds one copy per shift
     (panoramic, t_step = 0), else u = 0 and t_step = ny·step: the template run
-    moves with the shift). The sum over i is contiguous float32 (SIMD); four
-    templates share each load of V (templates are taken four at a time, the
-    last block padded, so identical templates get identical sums, and d(k) does
-    not depend on which other templates are compared with it). Every term is
-    the one of the plain per-column comparison, only summed in another order
-    (d agrees to float32 rounding; a shift tie may fall either way).
-    ``d_out[k]`` = d(k) for the candidates. Ties go to the lowest shift, then
-    the lowest template. Returns (b, d(b), q*), b = −1 when nc = 0."""
+    moves with the shift). Each sum is one contiguous float32 run taken by
+    :func:`neurosim.kernels.l1_sum4_f32` — SIMD, in an order fixed by the code
+    (no fastmath), so d(k) has the same bits in every caller and process — four
+    templates per load of V (templates are taken four at a time, the last block
+    padded with the last candidate, whose results are dropped); d(k) does not
+    depend on which other templates are compared with it, and identical
+    templates get identical sums. Every term is the one of the plain per-column
+    comparison, only summed in another order (d agrees to float32 rounding; a
+    shift tie may fall either way). ``d_out[k]`` = d(k) for the candidates.
+    Ties go to the lowest shift, then the lowest template. Returns (b, d(b), q*),
+    b = −1 when nc = 0."""
     if nc == 0:
         return -1, 1e300, 0
-    L = count
     per_shift = V.shape[0] > 1
     inv = 1.0 / count
     big = np.float32(3.4e38)
-    # pad the list to whole blocks of four with the last candidate (its results are
-    # dropped), so that every template is summed by the same code, in the same order
     nb = (nc + 3) // 4 * 4
     for g in range(nc, nb):
         cand[g] = cand[nc - 1]
@@ -105,22 +106,9 @@ def exact_kernel(T, cand, nc, V, n_off, t_step, count, d_out):
         q2 = 0
         q3 = 0
         for q in range(n_off):
-            vq = V[q] if per_shift else V[0]
+            vq = (V[q] if per_shift else V[0])[:count]
             o = q * t_step
-            t0 = T[k0, o:o + L]
-            t1 = T[k1, o:o + L]
-            t2 = T[k2, o:o + L]
-            t3 = T[k3, o:o + L]
-            a0 = np.float32(0.0)
-            a1 = np.float32(0.0)
-            a2 = np.float32(0.0)
-            a3 = np.float32(0.0)
-            for i in range(L):
-                v = vq[i]
-                a0 += abs(v - t0[i])
-                a1 += abs(v - t1[i])
-                a2 += abs(v - t2[i])
-                a3 += abs(v - t3[i])
+            a0, a1, a2, a3 = l1_sum4_f32(vq, T[k0, o:], T[k1, o:], T[k2, o:], T[k3, o:])
             if a0 < m0:
                 m0 = a0
                 q0 = q

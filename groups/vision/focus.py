@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 
 from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim.kernels import fma
 
 # ----------------------------------------------------------------------------- kernels (numba)
 
@@ -34,11 +35,14 @@ def gaussian_window(sigma: float, size: int) -> np.ndarray:
     return (g / g.sum()).astype(np.float32)
 
 
-@njit(nogil=True, cache=True, error_model="numpy", fastmath={"contract"})
+@njit(nogil=True, cache=True, error_model="numpy")
 def _dog_row_h(src, g1, g2, wrap, prow, a, b):
     """Horizontal pass of one row: a = g1 ∗ src, b = g2 ∗ src (rows wrapped or
     edge-replicated; ``prow``: (W + 2R,) padded copy). Both windows are symmetric,
-    so each pair of taps shares one addition."""
+    so each pair of taps shares one addition: a ← g1[R]·src, then
+    a ← fma(g1[k], src_{j−R+k} + src_{j+R−k}, a) for k = 0 … R−1 (explicit fused
+    multiply–adds, :func:`neurosim.kernels.fma`: no fastmath, the same bits in
+    every caller)."""
     w = src.size
     n = g1.size
     r = n // 2
@@ -61,11 +65,11 @@ def _dog_row_h(src, g1, g2, wrap, prow, a, b):
         c2 = g2[k]
         for j in range(w):
             s = lo[j] + hi[j]
-            a[j] += c1 * s
-            b[j] += c2 * s
+            a[j] = fma(c1, s, a[j])
+            b[j] = fma(c2, s, b[j])
 
 
-@njit(nogil=True, cache=True, error_model="numpy", fastmath={"contract"})
+@njit(nogil=True, cache=True, error_model="numpy")
 def _dog_row_h7(src, g1, g2, wrap, prow, a, b):
     """:func:`_dog_row_h` for 15-tap windows (R = 7, Tab. 1) with every tap in one
     sweep of the row (the same operations in the same order: bit-identical)."""
@@ -79,7 +83,6 @@ def _dog_row_h7(src, g1, g2, wrap, prow, a, b):
         prow[r + w + k] = src[k % w] if wrap else src[w - 1]
     c1 = g1[r]
     c2 = g2[r]
-    zero = np.float32(0.0)
     lo0 = prow[0:0 + w]
     hi0 = prow[14:14 + w]
     p0 = g1[0]
@@ -109,36 +112,34 @@ def _dog_row_h7(src, g1, g2, wrap, prow, a, b):
     p6 = g1[6]
     q6 = g2[6]
     for j in range(w):
-        # 0 + c·m: the centre product is rounded on its own (an fma with 0), as
-        # when the generic loop stores it, so that the next tap does not fuse with it
-        x = zero + c1 * mid[j]
-        y = zero + c2 * mid[j]
+        x = c1 * mid[j]
+        y = c2 * mid[j]
         s = lo0[j] + hi0[j]
-        x += p0 * s
-        y += q0 * s
+        x = fma(p0, s, x)
+        y = fma(q0, s, y)
         s = lo1[j] + hi1[j]
-        x += p1 * s
-        y += q1 * s
+        x = fma(p1, s, x)
+        y = fma(q1, s, y)
         s = lo2[j] + hi2[j]
-        x += p2 * s
-        y += q2 * s
+        x = fma(p2, s, x)
+        y = fma(q2, s, y)
         s = lo3[j] + hi3[j]
-        x += p3 * s
-        y += q3 * s
+        x = fma(p3, s, x)
+        y = fma(q3, s, y)
         s = lo4[j] + hi4[j]
-        x += p4 * s
-        y += q4 * s
+        x = fma(p4, s, x)
+        y = fma(q4, s, y)
         s = lo5[j] + hi5[j]
-        x += p5 * s
-        y += q5 * s
+        x = fma(p5, s, x)
+        y = fma(q5, s, y)
         s = lo6[j] + hi6[j]
-        x += p6 * s
-        y += q6 * s
+        x = fma(p6, s, x)
+        y = fma(q6, s, y)
         a[j] = x
         b[j] = y
 
 
-@njit(nogil=True, cache=True, error_model="numpy", fastmath={"contract"})
+@njit(nogil=True, cache=True, error_model="numpy")
 def _dog_row_v7(t1, t2, g1, g2, i, h, o):
     """Output row i of :func:`dog_kernel` for 15-tap windows (R = 7) in one sweep,
     accumulating in registers the same terms in the same order as the generic
@@ -207,18 +208,18 @@ def _dog_row_v7(t1, t2, g1, g2, i, h, o):
     p6 = g1[6]
     q6 = g2[6]
     for j in range(w):
-        x = c1 * a[j] - c2 * b[j]
-        x += p0 * (au0[j] + ad0[j]) + p1 * (au1[j] + ad1[j])
-        x -= q0 * (bu0[j] + bd0[j]) + q1 * (bu1[j] + bd1[j])
-        x += p2 * (au2[j] + ad2[j]) + p3 * (au3[j] + ad3[j])
-        x -= q2 * (bu2[j] + bd2[j]) + q3 * (bu3[j] + bd3[j])
-        x += p4 * (au4[j] + ad4[j]) + p5 * (au5[j] + ad5[j])
-        x -= q4 * (bu4[j] + bd4[j]) + q5 * (bu5[j] + bd5[j])
-        x += p6 * (au6[j] + ad6[j]) - q6 * (bu6[j] + bd6[j])
+        x = fma(c1, a[j], -(c2 * b[j]))
+        x += fma(p0, au0[j] + ad0[j], p1 * (au1[j] + ad1[j]))
+        x -= fma(q0, bu0[j] + bd0[j], q1 * (bu1[j] + bd1[j]))
+        x += fma(p2, au2[j] + ad2[j], p3 * (au3[j] + ad3[j]))
+        x -= fma(q2, bu2[j] + bd2[j], q3 * (bu3[j] + bd3[j]))
+        x += fma(p4, au4[j] + ad4[j], p5 * (au5[j] + ad5[j]))
+        x -= fma(q4, bu4[j] + bd4[j], q5 * (bu5[j] + bd5[j]))
+        x += fma(p6, au6[j] + ad6[j], -(q6 * (bu6[j] + bd6[j])))
         o[j] = x
 
 
-@njit(nogil=True, cache=True, error_model="numpy", fastmath={"contract"})
+@njit(nogil=True, cache=True, error_model="numpy")
 def dog_kernel(img, g1, g2, wrap, out, t1, t2, prow, i0, i1, fast=True):
     """out[i0:i1] = (G_σ1 ∗ img − G_σ2 ∗ img)[i0:i1] with the separable windows
     g1, g2 (same odd length 2R + 1); along x the rows wrap (``wrap``) or are
@@ -258,7 +259,7 @@ def dog_kernel(img, g1, g2, wrap, out, t1, t2, prow, i0, i1, fast=True):
         a = t1[i % n]
         b = t2[i % n]
         for j in range(w):
-            o[j] = c1 * a[j] - c2 * b[j]
+            o[j] = fma(c1, a[j], -(c2 * b[j]))
         # two pairs of rows per sweep of the output row (fewer read-modify-writes)
         k = 0
         while k + 1 < r:
@@ -275,13 +276,13 @@ def dog_kernel(img, g1, g2, wrap, out, t1, t2, prow, i0, i1, fast=True):
             au2 = t1[up2]
             ad2 = t1[dn2]
             for j in range(w):
-                o[j] += c1 * (au[j] + ad[j]) + e1 * (au2[j] + ad2[j])
+                o[j] += fma(c1, au[j] + ad[j], e1 * (au2[j] + ad2[j]))
             bu = t2[up]
             bd = t2[dn]
             bu2 = t2[up2]
             bd2 = t2[dn2]
             for j in range(w):
-                o[j] -= c2 * (bu[j] + bd[j]) + e2 * (bu2[j] + bd2[j])
+                o[j] -= fma(c2, bu[j] + bd[j], e2 * (bu2[j] + bd2[j]))
             k += 2
         if k < r:
             up = max(i - r + k, 0) % n
@@ -293,7 +294,7 @@ def dog_kernel(img, g1, g2, wrap, out, t1, t2, prow, i0, i1, fast=True):
             bu = t2[up]
             bd = t2[dn]
             for j in range(w):
-                o[j] += c1 * (au[j] + ad[j]) - c2 * (bu[j] + bd[j])
+                o[j] += fma(c1, au[j] + ad[j], -(c2 * (bu[j] + bd[j])))
 
 
 @njit(nogil=True, cache=True, error_model="numpy")
@@ -640,7 +641,6 @@ class DogFocusPoints(Group):
                                  + math.radians(p.fov) * np.arange(w) / w).astype(np.float64)
         self._default_elevation = (math.radians(p.vfov)
                                    * (p.horizon - (np.arange(h) + 0.5) / h)).astype(np.float64)
-        self._last_step = None
         self._cursor = 0
         return {
             "point": Port(2, np.float32, "current focus point (x, y) [px]"),
@@ -661,9 +661,8 @@ class DogFocusPoints(Group):
 
     # ------------------------------------------------------------------ step
     def step(self):
-        if self._last_step != self.step_index:
+        if self.iteration == 0:          # the first point of a panorama: find them all
             self._compute()
-            self._last_step = self.step_index
             self._cursor = 0
         else:
             self._cursor += 1

@@ -18,6 +18,7 @@ import numpy as np
 from numba import njit
 
 from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim.kernels import dot_f32
 
 
 #: Largest projection matrix built (float32 entries): 1 GiB.
@@ -63,18 +64,17 @@ def sparsify_reference(y, k):
     return code
 
 
-@njit(nogil=True, cache=True, fastmath={"reassoc", "contract"})
+@njit(nogil=True, cache=True)
 def project_kernel(P, x, y):
     """y = P·x (float32). A numba loop rather than BLAS: as fast as one BLAS thread
     here, and it never oversubscribes the cores when groups run on worker
     threads (multi-threaded OpenBLAS gemv took 16 ms instead of 0.4 on a loaded
-    2-core machine). Reassociation lets LLVM vectorise the dot products."""
-    m, d = P.shape
+    2-core machine). Each dot product is :func:`neurosim.kernels.dot_f32` (SIMD,
+    in an order fixed by the code, no fastmath), so y — and the code, a ranking
+    of y — has the same bits in every process."""
+    m = P.shape[0]
     for i in range(m):
-        acc = np.float32(0.0)
-        for j in range(d):
-            acc += P[i, j] * x[j]
-        y[i] = acc
+        y[i] = dot_f32(x, P[i])
 
 
 def prepare_descriptor(x: np.ndarray, center: bool, out: np.ndarray) -> np.ndarray:
