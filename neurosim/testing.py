@@ -12,7 +12,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from .errors import BuildError
+from .errors import BuildError, SpecError
 from .group import Group, InputInfo, Port
 from .links import InputLink
 from .network import group_rng
@@ -57,6 +57,10 @@ def drive(cls, params: dict | None = None, inputs: dict[str, list[np.ndarray]] |
     if isinstance(cls, str):
         cls = GROUPS.get(cls)
     p = resolve_params(cls.params, dict(params or {}), lambda k: f"{cls.type_name}.params.{k}" if k else cls.type_name)
+    for rule in cls.constraints:   # the rules a network file is checked against
+        problem = rule.violated(p)
+        if problem is not None:
+            raise SpecError(f"{cls.type_name}.params.{rule.names[0]}: {problem}")
     rng = group_rng(seed, name)
     if size is None:
         size = cls.default_size

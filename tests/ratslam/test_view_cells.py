@@ -55,9 +55,10 @@ def test_kernel_prefilter_keeps_template_order():
 
 def test_kernel_vectorises():
     """The inner sum over a template's pixels compiles to packed (SIMD) float32
-    arithmetic (a fresh, uncached compile of the kernel: cached code cannot be inspected)."""
+    arithmetic without fastmath, through the order-fixed sums of neurosim.kernels (a
+    fresh, uncached compile of the kernel: cached code cannot be inspected)."""
     from numba import njit
-    fresh = njit(nogil=True, fastmath=True)(exact_kernel.py_func)
+    fresh = njit(nogil=True)(exact_kernel.py_func)   # as the kernel is compiled: no fastmath
     T = np.zeros((4, 24), np.float32)
     V = np.zeros((1, 16), np.float32)
     fresh(T, np.arange(8, dtype=np.int64) % 4, 4, V, 3, 4, 16, np.zeros(4, np.float32))

@@ -7,7 +7,7 @@ import pytest
 
 from .frontend_a_harness import build, run
 from groups.vision import logpolar as LP
-from neurosim import BuildError
+from neurosim import BuildError, SpecError
 
 
 def views(img, points, **params):
@@ -136,7 +136,7 @@ def test_single_point_batch_and_rhotheta_shapes():
 
 def test_build_errors():
     img = np.zeros((50, 50), np.float32)
-    with pytest.raises(BuildError, match="r_small"):
+    with pytest.raises(SpecError, match=r"r_small=40.0 must be smaller than radius=40.0"):   # a declared rule
         build(LP.LogPolarViews, {"r_small": 40.0, "radius": 40.0}, image=img, points=np.zeros(2, np.float32))
     with pytest.raises(BuildError, match="points"):
         build(LP.LogPolarViews, {}, image=img, points=np.zeros((3, 3), np.float32))
