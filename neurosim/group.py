@@ -45,11 +45,11 @@ if TYPE_CHECKING:  # pragma: no cover
 
 @dataclass(frozen=True)
 class Port:
-    """An output of a group: its shape and dtype, fixed at build time."""
+    """An output of a group as :meth:`Group.setup` sizes it: its shape and dtype,
+    fixed at build time (its documentation is the class's :class:`Output`)."""
 
     shape: tuple[int, ...]
     dtype: Any = np.float32
-    doc: str = ""
 
     def __post_init__(self):
         shape = (self.shape,) if isinstance(self.shape, (int, np.integer)) else tuple(int(s) for s in self.shape)
@@ -144,11 +144,9 @@ class Group:
     parallel_safe: ClassVar[bool] = True
     #: The output read by a link that names only the group.
     main_output: ClassVar[str] = "out"
-    #: The outputs the type declares (name → :class:`Output`); ``setup`` returns
-    #: their shapes. Empty: the type has not declared them (its ``setup`` alone says).
+    #: The outputs the type declares (name → :class:`Output`), the one place they
+    #: are documented; ``setup`` returns their shapes (and is checked against them).
     outputs: ClassVar[dict[str, Output]] = {}
-    #: (Older form: one line of documentation per output; prefer :attr:`outputs`.)
-    outputs_doc: ClassVar[dict[str, str]] = {}
 
     def __init__(self, name: str, p: ParamValues, shape: tuple[int, ...] | None,
                  rng: np.random.Generator):
@@ -183,9 +181,7 @@ class Group:
     @classmethod
     def output_docs(cls) -> dict[str, str]:
         """One line of documentation per output, from the declarations."""
-        if cls.outputs:
-            return {k: o.doc for k, o in cls.outputs.items()}
-        return dict(cls.outputs_doc)
+        return {k: o.doc for k, o in cls.outputs.items()}
 
     # ------------------------------------------------------------------ build
     @property

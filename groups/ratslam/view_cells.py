@@ -22,7 +22,7 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim import BuildError, Group, Input, Output, Param, Port, register_group
 from neurosim.kernels import l1_sum4_f32
 
 #: d(k) reported for templates not compared (not yet stored, or rejected by the
@@ -369,27 +369,22 @@ def match_reference(T, view, shift, step=1, panoramic=False, means=None, prefilt
 
 
 # ------------------------------------------------------------------ groups
-_OUT_DOC = {
-    "out": "local view cell activity L_i: 1 for the active template, 0 elsewhere (capacity,)",
-    "id": "index of the active template (the match b, or the template just created)",
-    "new": "true when the view was novel (m = 0, eq. 11) and a template was created",
-    "best": "best-matching stored template b, even when the view is novel (−1: none)",
-    "difference": "d(b) of the best match (eq. 9), 1e9 when nothing was compared",
-    "shift": "column shift s* of the best match (view content moved by s* columns in the template)",
-    "rel_rad": "heading offset of the match (panoramic: 2π s*/X, rad; 0 otherwise, as OpenRatSLAM)",
-    "count": "templates stored",
+VIEW_OUTPUTS = {
+    "out": Output("local view cell activity L_i: 1 for the active template, 0 elsewhere (capacity,)", np.float32),
+    "id": Output("index of the active template (the match b, or the template just created)", np.int64),
+    "new": Output("true when the view was novel (m = 0, eq. 11) and a template was created", np.bool_),
+    "best": Output("best-matching stored template b, even when the view is novel (−1: none)", np.int64),
+    "difference": Output("d(b) of the best match (eq. 9), 1e9 when nothing was compared", np.float32),
+    "shift": Output("column shift s* of the best match (view content moved by s* columns in the template)",
+                    np.int32),
+    "rel_rad": Output("heading offset of the match (panoramic: 2π s*/X, rad; 0 otherwise, as OpenRatSLAM)",
+                      np.float32),
+    "count": Output("templates stored", np.int64),
 }
 
 
 def _view_ports(capacity: int) -> dict[str, Port]:
-    return {"out": Port((capacity,), np.float32, _OUT_DOC["out"]),
-            "id": Port((1,), np.int64, _OUT_DOC["id"]),
-            "new": Port((1,), np.bool_, _OUT_DOC["new"]),
-            "best": Port((1,), np.int64, _OUT_DOC["best"]),
-            "difference": Port((1,), np.float32, _OUT_DOC["difference"]),
-            "shift": Port((1,), np.int32, _OUT_DOC["shift"]),
-            "rel_rad": Port((1,), np.float32, _OUT_DOC["rel_rad"]),
-            "count": Port((1,), np.int64, _OUT_DOC["count"])}
+    return {k: Port((capacity,) if k == "out" else (1,), o.dtype) for k, o in VIEW_OUTPUTS.items()}
 
 
 @register_group("ratslam.view_cells")
@@ -466,7 +461,7 @@ class ViewCells(Group):
     default_size = 10000
     recruits = False
     main_output = "out"
-    outputs_doc = _OUT_DOC
+    outputs = VIEW_OUTPUTS
 
     def setup(self, inputs):
         shape = inputs["view"][0].shape
@@ -668,7 +663,7 @@ class ExternalViewCells(Group):
     state = ("step_template", "n_templates", "t")
     default_size = 10000
     main_output = "out"
-    outputs_doc = _OUT_DOC
+    outputs = VIEW_OUTPUTS
 
     def setup(self, inputs):
         cap = self.n

@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim import BuildError, Group, Input, Output, Param, Port, register_group
 from neurosim.kernels import fma
 
 # ----------------------------------------------------------------------------- kernels (numba)
@@ -612,6 +612,22 @@ class DogFocusPoints(Group):
     }
     main_output = "point"
 
+    outputs = {
+        "point": Output("current focus point (x, y) [px]"),
+        "saliency": Output("DoG value of the current point"),
+        "azimuth": Output("world azimuth θ of the current point [rad, 0..2π)"),
+        "elevation": Output("elevation φ of the current point [rad]"),
+        "point_valid": Output("1 if the current point exists"),
+        "done": Output("1 on the last point of this panorama (ends the inner scale)"),
+        "points": Output("all points (x, y) in saliency order"),
+        "saliencies": Output("their DoG values"),
+        "point_azimuths": Output("their world azimuths [rad]"),
+        "point_elevations": Output("their elevations [rad]"),
+        "valid": Output("1 for the points found"),
+        "count": Output("number of points found"),
+        "dog": Output("the DoG saliency map (0 in the rows closer than border − 1 to the top/bottom: not computed)"),
+    }
+
     def setup(self, inputs):
         h, w = inputs["image"][0].shape
         p = self.p
@@ -642,22 +658,9 @@ class DogFocusPoints(Group):
         self._default_elevation = (math.radians(p.vfov)
                                    * (p.horizon - (np.arange(h) + 0.5) / h)).astype(np.float64)
         self._cursor = 0
-        return {
-            "point": Port(2, np.float32, "current focus point (x, y) [px]"),
-            "saliency": Port(1, np.float32, "DoG value of the current point"),
-            "azimuth": Port(1, np.float32, "world azimuth θ of the current point [rad, 0..2π)"),
-            "elevation": Port(1, np.float32, "elevation φ of the current point [rad]"),
-            "point_valid": Port(1, np.float32, "1 if the current point exists"),
-            "done": Port(1, np.float32, "1 on the last point of this panorama (ends the inner scale)"),
-            "points": Port((n, 2), np.float32, "all points (x, y) in saliency order"),
-            "saliencies": Port(n, np.float32, "their DoG values"),
-            "point_azimuths": Port(n, np.float32, "their world azimuths [rad]"),
-            "point_elevations": Port(n, np.float32, "their elevations [rad]"),
-            "valid": Port(n, np.float32, "1 for the points found"),
-            "count": Port(1, np.float32, "number of points found"),
-            "dog": Port((h, w), np.float32, "the DoG saliency map (0 in the rows closer than "
-                                            "border − 1 to the top/bottom: not computed)"),
-        }
+        shapes = {"point": 2, "points": (n, 2), "saliencies": n, "point_azimuths": n, "point_elevations": n,
+                  "valid": n, "dog": (h, w)}
+        return {k: Port(shapes.get(k, 1), np.float32) for k in self.outputs}
 
     # ------------------------------------------------------------------ step
     def step(self):

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from neurosim import BuildError, Group, Input, Param, Port, register_group
+from neurosim import BuildError, Group, Input, Output, Param, Port, register_group
 from neurosim.kernels import dot_f32
 
 
@@ -128,6 +128,7 @@ class SLSBH(Group):
     }
     roles = {"descriptor": Input(required=True, dtype="number",
                                  doc="any descriptor array (flattened), or (n, d) rows with batch")}
+    outputs = {"out": Output("sparse binary code (2m bits, 2·round(σm) set)", np.bool_)}
     main_output = "out"
 
     def setup(self, inputs):
@@ -150,7 +151,7 @@ class SLSBH(Group):
         self._x = np.zeros(d, np.float32)
         self._y = np.zeros(m, np.float32)
         self.shape = (2 * m,) if n_rows is None else (n_rows, 2 * m)
-        return {"out": Port(self.shape, np.bool_, doc="sparse binary code (2m bits, 2·round(σm) set)")}
+        return {"out": Port(self.shape, np.bool_)}
 
     def step(self):
         x = self.x("descriptor")

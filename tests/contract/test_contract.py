@@ -112,6 +112,11 @@ def test_documented(group_type):
     assert len(doc) > 20, f"{group_type} needs a docstring with its equations"
     for name, decl in cls.params.items():
         assert decl.doc, f"{group_type}: parameter '{name}' has no doc"
+    # outputs are declared on the class, each with its one line of documentation
+    assert cls.outputs, f"{group_type} declares no outputs (outputs = {{name: Output(doc, dtype)}})"
+    for name, decl in cls.outputs.items():
+        assert len(decl.doc) > 3, f"{group_type}: output '{name}' has no doc"
+    assert cls.main_output in cls.outputs or len(cls.outputs) == 1, f"{group_type}: main output not declared"
 
 
 # ------------------------------------------------------------------ links

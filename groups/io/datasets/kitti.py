@@ -157,7 +157,7 @@ class Kitti(SequenceSource):
         "pose_matrix": Output("camera-0 pose [R | t] (4, 4) in the first camera frame", np.float64),
         "delta": Output("Δs m, Δθ rad since the previous step", np.float32),
         "odometry": Output("v m/s, ω rad/s since the previous step", np.float32),
-        "timestamp": Output("s", np.float64),
+        "timestamp": Output("time of the frame [s]", np.float64),
         "index": Output("image index", np.int64),
         "intrinsics": Output("f_x, f_y, c_x, c_y px (scaled to the output image)", np.float32),
     }

@@ -164,7 +164,7 @@ class SussexRouteSource(SequenceSource):
         "odometry": Output("v m/s, ω rad/s since the previous step", np.float32),
         "timestamp": Output("s since the first row", np.float64),
         "gps_quality": Output("NMEA fix quality (4 RTK fixed, 5 float, 2 DGPS)", np.int64),
-        "index": Output("row", np.int64),
+        "index": Output("row of the route file", np.int64),
     }
     main_output = "odometry"
 

@@ -188,7 +188,7 @@ class TUCLogSource(SequenceSource):
         "odometry": Output("v m/s, ω rad/s since the previous step", np.float32),
         "delta": Output("Δs m, Δθ rad since the previous step", np.float32),
         "pose": Output("ground truth x m, y m, yaw rad", np.float32),
-        "timestamp": Output("s", np.float64),
+        "timestamp": Output("time of the log entry [s]", np.float64),
         "loops": Output("[t2 s, similarity, step of t2] per loop proposal (max_loops, 3)", np.float32),
         "n_loops": Output("proposals this step", np.int64),
         "index": Output("odometry row", np.int64),
