@@ -56,7 +56,10 @@ def _group_schema() -> dict:
     for name, cls in GROUPS.items():
         params = {"type": "object", "additionalProperties": False,
                   "properties": _params_properties(cls.params)}
-        variants.append(_variant([name, *GROUPS.aliases_of(name)], {"properties": {"params": params}}))
+        # the type's declared outputs, for an editor's hover (`from: GROUP.OUTPUT`)
+        outputs = "; ".join(f"{k} ({o.dtype}): {o.doc}" for k, o in cls.outputs.items())
+        variants.append(_variant([name, *GROUPS.aliases_of(name)],
+                                 {"properties": {"params": params}, "description": f"{name} — outputs: {outputs}"}))
     size = {"anyOf": [{"type": "integer", "minimum": 1},
                       {"type": "array", "items": _sub({"type": "integer", "minimum": 1}), "minItems": 1},
                       _SUBST]}

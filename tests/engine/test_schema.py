@@ -150,3 +150,10 @@ def test_an_including_file_may_leave_out_what_its_base_gives(validator):
     folder = {"groups": {"f": {"type": "io.image_folder"}}}
     assert _errors(validator, folder)
     assert not _errors(validator, {"include": "base.yaml", **folder})
+
+
+def test_schema_knows_each_types_outputs():
+    """The per-type branch describes the type's declared outputs (editors show it)."""
+    from neurosim.schema import json_schema
+    text = json.dumps(json_schema(), ensure_ascii=False)
+    assert "basic.prototypes — outputs: out (float32): " in text and "recruited (bool)" in text
