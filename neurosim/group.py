@@ -161,7 +161,7 @@ class Group:
         self.active = 0              # recruited neurons (when ``recruits``)
         self.learn_mask: np.ndarray | None = None     # neurons learning this tick
         self.recruit_mask: np.ndarray | None = None   # neurons recruited this tick
-        self._learn_dirty = False
+        self.learning_marked = False  # a neuron was recruited or marked for learning this tick
 
     @classmethod
     def check_ports(cls, ports: dict[str, Port]) -> str | None:
@@ -279,7 +279,7 @@ class Group:
         self._masks()
         self.recruit_mask[idx] = True
         self.learn_mask[idx] = True
-        self._learn_dirty = True
+        self.learning_marked = True
         return idx
 
     def mark_learning(self, idx) -> None:
@@ -287,12 +287,7 @@ class Group:
         this tick (``leaky_prototype``): e.g. the winner adapting its prototype."""
         self._masks()
         self.learn_mask[idx] = True
-        self._learn_dirty = True
-
-    @property
-    def learning_marked(self) -> bool:
-        """Whether a neuron was recruited or marked for learning this tick."""
-        return self._learn_dirty
+        self.learning_marked = True
 
     def prepare_learning(self) -> None:
         """Allocate the learn and recruit masks (the engine calls this when a link
@@ -309,7 +304,7 @@ class Group:
         """Called by the engine after the learning phase of the tick."""
         self.learn_mask[...] = False
         self.recruit_mask[...] = False
-        self._learn_dirty = False
+        self.learning_marked = False
 
     # -------------------------------------------------------------- state
     def get_state(self) -> dict[str, np.ndarray]:

@@ -34,6 +34,7 @@ class Task:
     run on a worker thread (its work releases the GIL). ``group`` is the local
     group it computes, if any. Timing is kept per task (``time_s``, ``calls``)."""
 
+    __slots__ = ("time_s", "calls")   # (slots: the step path reads them at every call)
     name: str = ""
     reads: frozenset = frozenset()
     writes: frozenset = frozenset()
@@ -60,6 +61,8 @@ class Task:
 class GroupTask(Task):
     """Step one group (every ``every``-th tick) and check its float outputs."""
 
+    __slots__ = ("group", "name", "every", "finite", "reads", "writes", "scale", "inner", "worker_ok")
+
     def __init__(self, group, every: int, finite: list[tuple[str, np.ndarray]], reads=(), scale=None):
         super().__init__()
         self.group = group
@@ -69,6 +72,7 @@ class GroupTask(Task):
         self.reads = frozenset(reads)
         self.writes = frozenset((group.name,))
         self.scale = scale
+        self.inner = scale is not None   # (the outer step leaves the group's iteration at 0)
         self.worker_ok = type(group).parallel_safe
 
     def run(self, step: int, tick: int, check_finite: bool) -> None:
@@ -76,7 +80,8 @@ class GroupTask(Task):
             return
         g = self.group
         g.step_index = step
-        g.iteration = tick if self.scale is not None else 0
+        if self.inner:
+            g.iteration = tick
         t0 = time.perf_counter()
         try:
             g.step()
