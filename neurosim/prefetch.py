@@ -11,8 +11,11 @@ step barrier, never the arrays the worker is writing. A group is an open-loop
 source when it sits in the outer time scale, runs every step, and all its inputs
 come (without delay or learning) from other open-loop sources.
 
+The prefetch pass (:func:`neurosim.plan.with_prefetch`) chooses the sources and
+takes them out of the plan's generations; this module executes them.
+
 What it changes for a user: during a run, the source groups' own ``out`` arrays
-hold the next step (read them through recordings, or :meth:`Prefetcher.output`);
+hold the next step (read them through recordings, or :meth:`Network.read`);
 a run stopped by a signal finishes the step already started; and if the rest of
 the network ends a run early (an error, or end of data in a group that is not a
 source), the sources are one step ahead, so that state is not saved.
@@ -72,10 +75,6 @@ class Prefetcher:
         self._done: queue.SimpleQueue = queue.SimpleQueue()
         self._thread = threading.Thread(target=self._work, name="neurosim-prefetch", daemon=True)
         self._thread.start()
-
-    @property
-    def active(self) -> bool:
-        return bool(self.tasks)
 
     def _copy_of(self, array) -> np.ndarray:
         entry = self.published.get(id(array))
