@@ -80,6 +80,8 @@ def decode(payload: bytes, dtype: np.dtype, shape: tuple[int, ...]) -> tuple[int
         raise ValueError(f"dtype code {code}, expected {np.dtype(dtype)}")
     if ndim > MAX_NDIM or ndim != len(shape):
         raise ValueError(f"ndim {ndim}, expected {len(shape)}")
+    if n < header_size(ndim):   # (the shape field itself is cut short)
+        raise ValueError(f"{n} bytes, shorter than the header of a {ndim}-D array")
     got = struct.unpack_from(f"<{ndim}q", payload, _HEAD.size)
     if tuple(got) != tuple(shape):
         raise ValueError(f"shape {got}, expected {shape}")
@@ -174,7 +176,7 @@ class Inbox:
             return None
         try:
             msg = decode(payload, self.dtype, self.shape)  # says what is wrong
-        except ValueError as e:
+        except (ValueError, struct.error) as e:   # nothing from the wire may stop the node
             self._drop(str(e))
             return None
         self.received += 1
