@@ -13,6 +13,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import time
 import zipfile
 from pathlib import Path
@@ -22,6 +23,9 @@ import numpy as np
 from .errors import BuildError
 
 FORMAT = 1
+#: The data file's name: always in the checkpoint's own folder (a manifest from
+#: elsewhere never names a path to read or delete).
+_DATA_NAME = re.compile(r"^state-[0-9a-f]{16}\.npz$")
 
 
 def _fsync_dir(path: Path) -> None:
@@ -63,7 +67,7 @@ def save(network, directory: str | Path, only: set[str] | None = None) -> Path:
     old = _current_data(d)
     os.replace(mtmp, d / "manifest.json")
     _fsync_dir(d)
-    if old and old != data_name:
+    if old and old != data_name and _DATA_NAME.match(old):   # only our own data file, in this folder
         (d / old).unlink(missing_ok=True)
     return d
 
@@ -91,7 +95,11 @@ def read(directory: str | Path) -> tuple[dict[str, np.ndarray], dict]:
         raise BuildError(f"{mpath}: not a neurosim checkpoint manifest")
     if manifest.get("format") != FORMAT:
         raise BuildError(f"{mpath}: checkpoint format {manifest.get('format')!r}, this neurosim reads {FORMAT}")
-    dpath = d / str(manifest.get("data", ""))
+    data = str(manifest.get("data", ""))
+    if not _DATA_NAME.match(data):
+        raise BuildError(f"{mpath}: the data file {data!r} is not a checkpoint file of this folder "
+                         f"(expected state-<hash>.npz beside the manifest); nothing was loaded")
+    dpath = d / data
     try:
         blob = dpath.read_bytes()
     except OSError:

@@ -212,11 +212,14 @@ def cmd_ctl(args):
         params = f"group={group}&name={name}" + (f"&value={value}" if value else "")
         node = _node_for(spec, group, args.node)
     else:
-        if not args.node:
-            raise SpecError("--node NAME is required for this command")
-        node = args.node
+        from .distributed import placement_of
+        nodes = list(placement_of(spec))
+        if not args.node and len(nodes) > 1:
+            raise SpecError(f"--node NAME is required for this command (nodes: {', '.join(nodes)})")
+        node = args.node or nodes[0]   # one node (a network without placement: main)
         if args.command_name == "save" and args.arg:
-            params = f"dir={args.arg}"
+            raise SpecError(f"ctl save {args.arg}: a node saves only to the --save-state folder it was "
+                            f"started with (no folder is taken from the network)")
     reply = request(_prefix(spec, args.run), node, args.command_name, params, args.connect or [],
                     args.zenoh_config, args.timeout)
     print(json.dumps(reply, indent=1))
@@ -343,11 +346,11 @@ def make_parser() -> argparse.ArgumentParser:
         p.add_argument("--zenoh-config", metavar="FILE")
         p.add_argument("--timeout", type=float, default=10.0)
 
-    p = sub.add_parser("ctl", help="control a running node: status, stop, save [DIR], param G.P[=V]")
+    p = sub.add_parser("ctl", help="control a running node: status, stop, save, param G.P[=V]")
     _net_args(p, network_optional=False)
     p.add_argument("command_name", choices=("status", "stop", "save", "param"), metavar="COMMAND",
-                   help="status | stop | save [DIR] | param GROUP.PARAM[=VALUE]")
-    p.add_argument("arg", nargs="?", help="DIR for save; GROUP.PARAM[=VALUE] for param")
+                   help="status | stop | save (to the node's --save-state folder) | param GROUP.PARAM[=VALUE]")
+    p.add_argument("arg", nargs="?", help="GROUP.PARAM[=VALUE] for param")
     fabric_args(p)
     p.set_defaults(func=cmd_ctl)
 

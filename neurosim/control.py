@@ -2,10 +2,11 @@
 
 Keys (under ``neurosim/<network>/<run>/_node/<node>/ctl/``): ``status`` (step,
 rate, per-group timings), ``stop``, ``save`` (a checkpoint now, to the node's
-``--save-state`` folder or ``?dir=PATH``), ``param?group=G&name=P[&value=V]``
-(get, or set a parameter the group declares runtime-settable), and
-``watch?output=G.OUT`` (the node starts publishing that output on
-``neurosim/<network>/<run>/_watch/G/OUT`` every step).
+``--save-state`` folder only: no path comes from the network),
+``param?group=G&name=P[&value=V]`` (get, or set a parameter the group declares
+runtime-settable), and ``watch?output=ADDRESS`` (an output, ``LINK.w`` or
+``G.state.NAME``: the node starts publishing it under
+``neurosim/<network>/<run>/_watch/`` every step).
 
 The queryable's callback only queues the query; the node answers at its step
 barrier, so control never races the groups. Requests and replies are small JSON
@@ -75,9 +76,13 @@ class ControlServer:
             self.stop_requested = True
             return {"node": self.node, "stopping_after_step": self.net.step_count}
         if command == "save":
-            d = Path(args["dir"]) if "dir" in args else self.save_dir
+            # only to the folder the node was started with: no path from the network
+            if "dir" in args:
+                raise NeurosimError("save writes to the node's --save-state folder; a folder from the "
+                                    "network is refused")
+            d = self.save_dir
             if d is None:
-                raise NeurosimError("no folder: start the node with --save-state DIR or give ?dir=PATH")
+                raise NeurosimError("no folder: start the node with --save-state DIR")
             checkpoint.save(self.net, d, only=self.local)
             return {"node": self.node, "saved": str(d), "step": self.net.step_count}
         if command == "param":

@@ -270,6 +270,9 @@ def test_control_and_watch_a_running_node(tmp_path):
         assert request(prefix, "main", "param", "group=protos&name=vigilance&value=0.5", connect=ep)["value"] == 0.5
         with pytest.raises(TransportError, match="cannot be changed while the network runs"):
             request(prefix, "main", "param", "group=winner&name=threshold&value=1", connect=ep)
+        with pytest.raises(TransportError, match="a folder from the network is refused"):
+            request(prefix, "main", "save", f"dir={tmp_path / 'elsewhere'}", connect=ep)
+        assert not (tmp_path / "elsewhere").exists()
         saved = request(prefix, "main", "save", connect=ep)
         assert (tmp_path / "state" / "manifest.json").exists() and saved["step"] >= 20
         request(prefix, "main", "stop", connect=ep)

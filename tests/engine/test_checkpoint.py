@@ -10,7 +10,7 @@ from neurosim import BuildError, checkpoint
 from neurosim.network import build
 from neurosim.spec import load_spec
 
-from .helpers import write
+from .helpers import net_from, write
 
 NET = """
 network: ck
@@ -154,3 +154,23 @@ def test_not_a_checkpoint(tmp_path):
     (tmp_path / "empty").mkdir()
     with build(spec) as n, pytest.raises(BuildError, match="is not a neurosim checkpoint"):
         checkpoint.load(n, tmp_path / "empty")
+
+
+def test_a_manifest_naming_a_file_outside_its_folder_is_refused_and_nothing_is_deleted(tmp_path):
+    """A checkpoint manifest names its data file; one that names a path outside its
+    folder is neither read nor, when the checkpoint is saved over, deleted."""
+    keep = tmp_path / "keep" / "thesis.txt"
+    keep.parent.mkdir()
+    keep.write_text("years of work")
+    ck = tmp_path / "ck"
+    with net_from(tmp_path, NET) as net:
+        net.run(3)
+        checkpoint.save(net, ck)
+        m = json.loads((ck / "manifest.json").read_text())
+        m["data"] = "../keep/thesis.txt"
+        (ck / "manifest.json").write_text(json.dumps(m))
+        with pytest.raises(BuildError, match="is not a checkpoint file of this folder"):
+            checkpoint.read(ck)
+        checkpoint.save(net, ck)          # saving over it must not delete what it names
+    assert keep.read_text() == "years of work"
+    checkpoint.read(ck)
