@@ -303,6 +303,9 @@ class _NodeRunner:
             msg = box.parse(payload)
             if msg is not None:
                 latest = msg
+        # a producer that died or failed stops this node too (async never waits, so
+        # this is the only place it would be seen: a frozen input is not a run)
+        self.fabric.check_peer(peer, step)
         if latest is None and key not in self.source_step:
             deadline = time.monotonic() + self.timeout
             while latest is None:

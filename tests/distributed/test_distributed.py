@@ -118,12 +118,13 @@ class Progress:
         self.ctx.__exit__(None, None, None)
 
 
-def test_kill_9_stops_the_peer_with_a_message(tmp_path):
+@pytest.mark.parametrize("mode", ["sync", "async"])
+def test_kill_9_stops_the_peer_with_a_message(tmp_path, mode):
     net = split_file(tmp_path, "two")
     ports = free_ports(2)
-    run_id = f"kill{os.getpid()}"
-    sensor = _spawn(_node_cmd(net, "sensor", ports, 0, run_id, "--steps", "100000000"))
-    brain = _spawn(_node_cmd(net, "brain", ports, 1, run_id, "--steps", "100000000",
+    run_id = f"kill{mode}{os.getpid()}"
+    sensor = _spawn(_node_cmd(net, "sensor", ports, 0, run_id, "--steps", "100000000", "--mode", mode))
+    brain = _spawn(_node_cmd(net, "brain", ports, 1, run_id, "--steps", "100000000", "--mode", mode,
                              "--save-state", str(tmp_path / "brain_state")))
     prog = Progress(ports, f"neurosim/demo_two/{run_id}")
     try:
