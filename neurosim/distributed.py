@@ -513,6 +513,14 @@ def launch(network_file: Path, spec: NetworkSpec, *, steps: int | None, out_dir:
     explicit endpoints), wait for all, gather their results in ``out_dir``."""
     if not spec.placement:
         raise SpecError(f"{spec.source}: the network has no placement: section (which node runs which groups)")
+    if steps is None:
+        # known before any process starts (the nodes would find it only after meeting)
+        with build(spec, seed=seed) as net:
+            steps = net.default_steps()
+        if steps is None:
+            raise SpecError(f"{spec.source}: the network has no finite source: give --steps N")
+    elif steps < 0:
+        raise SpecError(f"--steps {steps}: expected a number of steps ≥ 0")
     nodes = list(spec.placement)
     ports = free_ports(len(nodes))
     run_id = f"r{os.getpid()}x{time.time_ns() % 10**9}"

@@ -346,3 +346,14 @@ def test_distributed_resume_equals_the_uninterrupted_run(tmp_path, single):
     ref = state_arrays([ref_dir / "state"])
     got = state_arrays(sorted((tmp_path / "s2").iterdir()))
     assert ref.keys() == got.keys() and all(np.array_equal(ref[k], got[k]) for k in ref)
+
+
+def test_launch_without_steps_of_an_endless_network_refuses_before_starting(tmp_path, capsys):
+    """`neurosim launch networks/demo_split.yaml` (no finite source, no --steps):
+    one message at once, exit 2, no node started."""
+    from neurosim.cli import main
+    t0 = time.monotonic()
+    assert main(["launch", str(ROOT / "networks" / "demo_split.yaml"), "--out", str(tmp_path / "run")]) == 2
+    assert time.monotonic() - t0 < 10
+    assert "no finite source: give --steps N" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()       # nothing started, nothing written
