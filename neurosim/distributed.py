@@ -346,6 +346,10 @@ class _NodeRunner:
         deadline = time.monotonic() + self.timeout
         with f.cond:
             while True:
+                for c in self.consumers:   # a consumer that failed stops its producers with its message
+                    f.check_peer(c, step)
+                if all(c in f.ended for c in self.consumers):
+                    raise EndOfData        # nobody is left to read what this node computes
                 behind = [c for c in self.consumers if f.progress[c] < limit and c not in f.ended]
                 if not behind:
                     return

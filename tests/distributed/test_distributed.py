@@ -357,3 +357,32 @@ def test_launch_without_steps_of_an_endless_network_refuses_before_starting(tmp_
     assert time.monotonic() - t0 < 10
     assert "no finite source: give --steps N" in capsys.readouterr().err
     assert not (tmp_path / "run").exists()       # nothing started, nothing written
+
+
+def test_a_consumers_failure_stops_its_producer(tmp_path):
+    """The producer has no input from its consumer; when the consumer fails, the
+    producer stops too, non-zero, with the consumer's message (it ran on, rc 0)."""
+    net = tmp_path / "bad.yaml"
+    net.write_text("""
+network: bad
+groups:
+  src: {type: basic.noise, size: 8}
+  bad: {type: test.raises, params: {at: 7}}
+placement:
+  a: [src]
+  b: [bad]
+links:
+  - {from: src, to: bad}
+""")
+    ports = free_ports(2)
+    run_id = f"cons{os.getpid()}"
+    pa = _spawn(_node_cmd(net, "a", ports, 0, run_id, "--steps", "200000", fixtures=True))
+    pb = _spawn(_node_cmd(net, "b", ports, 1, run_id, "--steps", "200000", fixtures=True))
+    try:
+        _, err_b = pb.communicate(timeout=60)
+        out_a, err_a = pa.communicate(timeout=60)
+    finally:
+        pa.kill()
+        pb.kill()
+    assert pb.returncode == 1 and "failed at step 7" in err_b
+    assert pa.returncode == 1 and "node 'b' stopped at step 7" in err_a, (out_a, err_a)
