@@ -443,8 +443,13 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
                 net.use_plan(runner.plan)
                 from .control import ControlServer
                 control = ControlServer(session, prefix, opts.node, net, local, save_state)
-                fabric.start()
+                # what every node of one run must share: the network as resolved (its hash
+                # and parameters), the seed, the mode and the step it starts at
+                # (compared in this order: the hash last, for differences the params do not show)
+                fabric.start(identity={"params": spec.params, "seed": seed, "mode": opts.mode,
+                                       "start_step": net.step_count, "network_hash": spec.hash})
                 fabric.wait_for_peers(opts.wait_peers)
+                fabric.handshake(max(opts.timeout, 5.0))
                 obs = [_Control(control), _Backpressure(runner), _Report(fabric, max(1, opts.window // 2)),
                        *observers]
                 items = net.record_items(only=local)

@@ -22,7 +22,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-from .errors import TransportError
+from .errors import SpecError, TransportError
 
 log = logging.getLogger(__name__)
 
@@ -40,6 +40,17 @@ WAKE_S = 0.05                            # a blocked wait checks its deadline an
 # takes a second or two). Rings do not preallocate: a held message costs ~400 bytes
 # plus its payload.
 RING_CAPACITY = 32768
+
+
+def _first_difference(a, b, path: str = ""):
+    """(path, a's value, b's value) of the first difference of two JSON values, or None."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in [*a, *(k for k in b if k not in a)]:   # in the order of a's fields
+            d = _first_difference(a.get(k), b.get(k), f"{path}.{k}" if path else k)
+            if d is not None:
+                return d
+        return None
+    return None if a == b else (path or "identity", a, b)
 
 
 def header_size(ndim: int) -> int:
@@ -212,13 +223,20 @@ class Fabric:
         return f"{self.prefix}/_node/{node}/{what}"
 
     # ------------------------------------------------------------ start
-    def start(self, duplicate_check: bool = True) -> None:
+    def start(self, duplicate_check: bool = True, identity: dict | None = None) -> None:
+        """Join the run; ``identity`` (network hash, params, seed, start step, …) is
+        what this node answers the others' handshake with (:meth:`handshake`)."""
         lv = self.session.liveliness()
         if duplicate_check:
             replies = list(lv.get(self.node_key(self.node, "alive"), timeout=1.0))
             if any(getattr(r, "ok", None) is not None for r in replies):
                 raise TransportError(f"node '{self.node}' is already running in {self.prefix} "
                                      f"(a node name can be used once per run)")
+        self.identity = dict(identity or {})
+        hello = json.dumps(self.identity, default=str).encode()
+        # declared before the liveliness token: a peer that sees this node alive can ask
+        self._decls.append(self.session.declare_queryable(
+            self.node_key(self.node, "hello"), lambda q: (q.reply(q.key_expr, hello), q.drop())))
         self._decls.append(lv.declare_token(self.node_key(self.node, "alive")))
         self._decls.append(lv.declare_subscriber(f"{self.prefix}/_node/*/alive", history=True,
                                                  handler=self._on_alive))
@@ -291,6 +309,30 @@ class Fabric:
                     raise TransportError(f"node '{self.node}': peer node(s) {', '.join(missing)} never came "
                                          f"(waited {timeout:g} s on {self.prefix})")
                 self.cond.wait(min(left, 0.2))
+
+    def handshake(self, timeout: float) -> None:
+        """Ask every peer for its identity and refuse to start when one differs from
+        this node's, naming the peer and the first field that differs (a peer run
+        with another --set, seed, network file or checkpoint step)."""
+        deadline = time.monotonic() + timeout
+        for peer in self.peers:
+            theirs = None
+            while theirs is None:
+                for r in self.session.get(self.node_key(peer, "hello"), timeout=min(1.0, timeout)):
+                    if getattr(r, "ok", None) is not None:
+                        try:
+                            theirs = json.loads(r.ok.payload.to_bytes()[:1 << 20])
+                        except ValueError:
+                            theirs = {}
+                if theirs is None and time.monotonic() > deadline:
+                    raise TransportError(f"node '{peer}' did not answer the handshake of {self.prefix} "
+                                         f"within {timeout:g} s")
+            mine = json.loads(json.dumps(self.identity, default=str))
+            field = _first_difference(mine, theirs if isinstance(theirs, dict) else {})
+            if field is not None:
+                path, a, b = field
+                raise SpecError(f"node '{peer}' is not running the same run as node '{self.node}' "
+                                f"({self.prefix}): {path} is {b!r} there, {a!r} here")
 
     # ---------------------------------------------------------- traffic
     def publisher(self, group: str, output: str):

@@ -386,3 +386,24 @@ links:
         pb.kill()
     assert pb.returncode == 1 and "failed at step 7" in err_b
     assert pa.returncode == 1 and "node 'b' stopped at step 7" in err_a, (out_a, err_a)
+
+
+def test_nodes_of_different_runs_refuse_to_start_naming_the_field(tmp_path):
+    """Two nodes started with different --set values (or seeds) meet, compare their
+    identity, and both refuse: exit 2, naming the peer and the first differing field."""
+    net = split_file(tmp_path, "two")
+    ports = free_ports(2)
+    run_id = f"hs{os.getpid()}"
+    pa = _spawn(_node_cmd(net, "sensor", ports, 0, run_id, "--steps", "50", "--set", "vigilance=0.999"))
+    pb = _spawn(_node_cmd(net, "brain", ports, 1, run_id, "--steps", "50"))
+    try:
+        _, err_a = pa.communicate(timeout=60)
+        _, err_b = pb.communicate(timeout=60)
+    finally:
+        pa.kill()
+        pb.kill()
+    assert pa.returncode == 2 and pb.returncode == 2, (err_a, err_b)
+    assert "node 'brain' is not running the same run as node 'sensor'" in err_a, err_a
+    assert "params.vigilance is 0.85 there, 0.999 here" in err_a, err_a
+    assert "params.vigilance is 0.999 there, 0.85 here" in err_b, err_b
+    assert "Traceback" not in err_a + err_b
