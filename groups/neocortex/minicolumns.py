@@ -78,7 +78,8 @@ class Minicolumns(Group):
     main_output = "winners"
     parallel_safe = True
     state = MinicolumnNetwork.STATE
-    memory = "the minicolumns' feed-forward and lateral connections: sparse and growing (no link type holds them)"
+    memory = ("the minicolumns' feed-forward and lateral connections: sparse and growing (no link type holds "
+              "them)")
     growing = MinicolumnNetwork.GROWING
 
     def setup(self, inputs):

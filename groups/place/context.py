@@ -562,7 +562,8 @@ class GistSignatures(_Signatures):
     }
     default_size = 4096
     state = ("prototypes",)
-    memory = "the gist signatures, recruited one-shot over the capacity with their block-sum bounds (kept beside them for the pruned search)"
+    memory = ("the gist signatures, recruited one-shot over the capacity with their block-sum bounds (kept "
+              "beside them for the pruned search)")
     main_output = "ww"
     outputs = {
         "ww": Output("MG, the gist what–where map (N_G, N_A)", np.float32),
@@ -726,7 +727,8 @@ class ContextLandmarks(_Signatures):
     }
     default_size = 16384
     state = ("prototypes", "lnk_g", "lnk_w", "lnk_n", "fan_l", "fan_w", "fan_n")
-    memory = "the landmark prototypes and their links to the gist signatures (eq. 3): sparse lists no link type holds"
+    memory = ("the landmark prototypes and their links to the gist signatures (eq. 3): sparse lists no link "
+              "type holds")
     main_output = "ww"
     outputs = {
         "ww": Output("ML, the landmark what–where map (N_L, N_A)", np.float32),
@@ -910,7 +912,8 @@ class ContextCategories(Group):
     recruits = True
     default_size = 1024
     state = ("ptr", "pat_j", "pat_w", "cl_k", "cl_n", "head", "ent_c", "ent_next", "n_ent")
-    memory = "the learned W-W patterns of the places and their contexts, as sparse pruned lists (a dense one_to_all would be N_cat × N_L·N_A)"
+    memory = ("the learned W-W patterns of the places and their contexts, as sparse pruned lists (a dense "
+              "one_to_all would be N_cat × N_L·N_A)")
     outputs = {
         "out": Output("c_i (contexts) or p_i (places)", np.float32),
         "winner": Output("best cell (−1: none)", np.int64),

@@ -244,7 +244,8 @@ class LandmarkRecognitionBatch(Group):
     recruits = True
     default_size = 2048
     state = ("prototypes",)
-    memory = "the landmark prototypes ω_k, a pruned copy of the views: a dense link from a batch of P views would be P times too wide"
+    memory = ("the landmark prototypes ω_k, a pruned copy of the views: a dense link from a batch of P views "
+              "would be P times too wide")
 
     def setup(self, inputs):
         shape = inputs["views"][0].shape

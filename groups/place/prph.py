@@ -83,7 +83,8 @@ class WhatWhere(Group):
     recruits = True
     default_size = 8192
     state = ("a", "b", "c", "m", "q")
-    memory = "the learned (landmark, azimuth, elevation) triplets and their short-term memory: the sparse form of the tensor PrPh ⊗"
+    memory = ("the learned (landmark, azimuth, elevation) triplets and their short-term memory: the sparse form"
+              " of the tensor PrPh ⊗")
     state_version = 2   # (1 also saved the step of the last exploration, now the engine's iteration)
     outputs = {
         "out": Output("m_j, triplet activities", np.float32),

@@ -694,7 +694,8 @@ class PoseCells(Group):
         Constraint((k,), lambda p, k=k: p[k] // 2 <= PAD,
                    f"{k} = {{{k}}} is wider than {2 * PAD + 1} cells, the widest kernel the attractor handles")))
     state = ("cells", "vt_pose", "vt_decay", "n_vt", "current_vt", "best")
-    memory = "the attractor's activity and the pose associated with each view template (RatSLAM's local view → pose cell links)"
+    memory = ("the attractor's activity and the pose associated with each view template (RatSLAM's local view →"
+              " pose cell links)")
     main_output = "out"
     outputs = {
         "out": Output("pose-cell activity P (x, y, θ), Σ = 1", np.float64),
