@@ -449,7 +449,11 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
                 fabric.start(identity={"params": spec.params, "seed": seed, "mode": opts.mode,
                                        "start_step": net.step_count, "network_hash": spec.hash})
                 fabric.wait_for_peers(opts.wait_peers)
-                fabric.handshake(max(opts.timeout, 5.0))
+                try:
+                    fabric.handshake(max(opts.timeout, 5.0))
+                except SpecError as e:   # tell the peers why before leaving (they may not have asked yet)
+                    fabric.report(net.step_count, end="error", error=str(e), node=opts.node)
+                    raise
                 obs = [_Control(control), _Backpressure(runner), _Report(fabric, max(1, opts.window // 2)),
                        *observers]
                 items = net.record_items(only=local)

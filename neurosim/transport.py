@@ -234,14 +234,15 @@ class Fabric:
                                      f"(a node name can be used once per run)")
         self.identity = dict(identity or {})
         hello = json.dumps(self.identity, default=str).encode()
-        # declared before the liveliness token: a peer that sees this node alive can ask
+        # declared before the liveliness token: a peer that sees this node alive can
+        # ask its identity and tell it how it ended (e.g. it refused the handshake)
         self._decls.append(self.session.declare_queryable(
             self.node_key(self.node, "hello"), lambda q: (q.reply(q.key_expr, hello), q.drop())))
-        self._decls.append(lv.declare_token(self.node_key(self.node, "alive")))
-        self._decls.append(lv.declare_subscriber(f"{self.prefix}/_node/*/alive", history=True,
-                                                 handler=self._on_alive))
         self._decls.append(self.session.declare_subscriber(f"{self.prefix}/_node/*/progress",
                                                            self._on_progress))
+        self._decls.append(lv.declare_subscriber(f"{self.prefix}/_node/*/alive", history=True,
+                                                 handler=self._on_alive))
+        self._decls.append(lv.declare_token(self.node_key(self.node, "alive")))
         import zenoh
         self.progress_pub = self.session.declare_publisher(
             self.node_key(self.node, "progress"), congestion_control=zenoh.CongestionControl.BLOCK, express=True)
@@ -303,6 +304,9 @@ class Fabric:
         deadline = time.monotonic() + timeout
         with self.cond:
             while not set(self.peers) <= self.alive:
+                for peer, end in self.ended.items():   # a peer that left before the run began
+                    if end.get("error") and peer not in self.alive:
+                        raise TransportError(f"node '{peer}' stopped before the run began: {end['error']}")
                 left = deadline - time.monotonic()
                 if left <= 0:
                     missing = sorted(set(self.peers) - self.alive)

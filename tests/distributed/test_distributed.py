@@ -402,8 +402,13 @@ def test_nodes_of_different_runs_refuse_to_start_naming_the_field(tmp_path):
     finally:
         pa.kill()
         pb.kill()
-    assert pa.returncode == 2 and pb.returncode == 2, (err_a, err_b)
-    assert "node 'brain' is not running the same run as node 'sensor'" in err_a, err_a
-    assert "params.vigilance is 0.85 there, 0.999 here" in err_a, err_a
-    assert "params.vigilance is 0.999 there, 0.85 here" in err_b, err_b
+    # whichever asks first refuses (exit 2) naming the field; it tells the other why
+    # as it leaves, so that one stops too (exit 2 or 1), before any step
+    assert pa.returncode in (1, 2) and pb.returncode in (1, 2) and 2 in (pa.returncode, pb.returncode)
+    refused = {"sensor": "node 'brain' is not running the same run as node 'sensor' (neurosim/demo_two/"
+                         f"{run_id}): params.vigilance is 0.85 there, 0.999 here",
+               "brain": "node 'sensor' is not running the same run as node 'brain' (neurosim/demo_two/"
+                        f"{run_id}): params.vigilance is 0.999 there, 0.85 here"}
+    assert refused["sensor"] in err_a or refused["brain"] in err_b, (err_a, err_b)
+    assert "params.vigilance is" in err_a and "params.vigilance is" in err_b, (err_a, err_b)
     assert "Traceback" not in err_a + err_b
