@@ -224,12 +224,10 @@ class _NodeRunner:
         # backpressure window lets through
         self.stash_limit = 4 * self.window + 64
         self.node = opts.node
-        self.where = node_of(net.spec)
-        self.local = {g for g, n in self.where.items() if n == self.node}
-        need = exchanges(net)
-        self.producers = sorted({self.where[g] for g, _ in need[self.node]})
-        self.consumers = sorted(n for n, pairs in need.items()
-                                if n != self.node and any(self.where[g] == self.node for g, _ in pairs))
+        where = node_of(net.spec)
+        # the nodes that read this node's outputs (backpressure waits for them)
+        self.consumers = sorted(n for n, pairs in exchanges(net).items()
+                                if n != self.node and any(where[g] == self.node for g, _ in pairs))
         self.age_streams = {}
         self.source_step: dict[str, int] = {}
         self.out_dir = out_dir

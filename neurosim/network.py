@@ -59,7 +59,6 @@ class Network:
         self.scheduler = Scheduler(threads, min_parallel_us=min_parallel_us)
         self.scheduler.read = self.read
         self.prefetcher = None
-        self.last_outcome = None
         self.steps_taken = 0          # steps computed since the build (a resumed run counts from 0)
         self.calibration = None       # task timings at the end of the run loop's warm-up
         try:
@@ -272,7 +271,6 @@ class Network:
         if progress:
             obs.append(Progress())
         outcome = RunLoop(self, steps, obs, handle_signals=handle_signals).run()
-        self.last_outcome = outcome
         if outcome.error is not None:
             raise outcome.error
         return outcome.steps

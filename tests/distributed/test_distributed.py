@@ -88,6 +88,20 @@ def _spawn(cmd):
                             start_new_session=True)
 
 
+def _run_nodes(net, run_id, steps, nodes: dict, fixtures=False):
+    """Run the nodes ``{name: extra args}`` of ``net`` to their end (bounded);
+    returns their (returncode, stderr) in the same order."""
+    ports = free_ports(len(nodes))
+    procs = [_spawn(_node_cmd(net, node, ports, i, run_id, "--steps", str(steps), *extra, fixtures=fixtures))
+             for i, (node, extra) in enumerate(nodes.items())]
+    try:
+        errs = [p.communicate(timeout=60)[1] for p in procs]
+    finally:
+        for p in procs:
+            p.kill()
+    return [(p.returncode, e) for p, e in zip(procs, errs)]
+
+
 class Progress:
     """Listens to the nodes' progress messages: the test's clock is their step."""
 
@@ -169,18 +183,9 @@ placement:
   a: [src, sink]
   b: [bad]
 """)
-    ports = free_ports(2)
-    run_id = f"raise{os.getpid()}"
-    pa = _spawn(_node_cmd(net, "a", ports, 0, run_id, "--steps", "50", fixtures=True))
-    pb = _spawn(_node_cmd(net, "b", ports, 1, run_id, "--steps", "50", fixtures=True))
-    try:
-        _, err_b = pb.communicate(timeout=60)
-        _, err_a = pa.communicate(timeout=60)
-    finally:
-        pa.kill()
-        pb.kill()
-    assert pb.returncode == 1 and "group 'bad' (test.raises) failed at step 7" in err_b
-    assert pa.returncode == 1 and "node 'b' stopped at step 7" in err_a, err_a
+    (rc_a, err_a), (rc_b, err_b) = _run_nodes(net, f"raise{os.getpid()}", 50, {"a": (), "b": ()}, fixtures=True)
+    assert rc_b == 1 and "group 'bad' (test.raises) failed at step 7" in err_b
+    assert rc_a == 1 and "node 'b' stopped at step 7" in err_a, err_a
 
 
 def test_duplicate_node_name_refused(tmp_path):
@@ -374,37 +379,20 @@ placement:
 links:
   - {from: src, to: bad}
 """)
-    ports = free_ports(2)
-    run_id = f"cons{os.getpid()}"
-    pa = _spawn(_node_cmd(net, "a", ports, 0, run_id, "--steps", "200000", fixtures=True))
-    pb = _spawn(_node_cmd(net, "b", ports, 1, run_id, "--steps", "200000", fixtures=True))
-    try:
-        _, err_b = pb.communicate(timeout=60)
-        out_a, err_a = pa.communicate(timeout=60)
-    finally:
-        pa.kill()
-        pb.kill()
-    assert pb.returncode == 1 and "failed at step 7" in err_b
-    assert pa.returncode == 1 and "node 'b' stopped at step 7" in err_a, (out_a, err_a)
+    (rc_a, err_a), (rc_b, err_b) = _run_nodes(net, f"cons{os.getpid()}", 200000, {"a": (), "b": ()}, fixtures=True)
+    assert rc_b == 1 and "failed at step 7" in err_b
+    assert rc_a == 1 and "node 'b' stopped at step 7" in err_a, err_a
 
 
 def test_nodes_of_different_runs_refuse_to_start_naming_the_field(tmp_path):
     """Two nodes started with different --set values (or seeds) meet, compare their
     identity, and both refuse: exit 2, naming the peer and the first differing field."""
     net = split_file(tmp_path, "two")
-    ports = free_ports(2)
     run_id = f"hs{os.getpid()}"
-    pa = _spawn(_node_cmd(net, "sensor", ports, 0, run_id, "--steps", "50", "--set", "vigilance=0.999"))
-    pb = _spawn(_node_cmd(net, "brain", ports, 1, run_id, "--steps", "50"))
-    try:
-        _, err_a = pa.communicate(timeout=60)
-        _, err_b = pb.communicate(timeout=60)
-    finally:
-        pa.kill()
-        pb.kill()
+    (rc_a, err_a), (rc_b, err_b) = _run_nodes(net, run_id, 50, {"sensor": ("--set", "vigilance=0.999"), "brain": ()})
     # whichever asks first refuses (exit 2) naming the field; it tells the other why
     # as it leaves, so that one stops too (exit 2 or 1), before any step
-    assert pa.returncode in (1, 2) and pb.returncode in (1, 2) and 2 in (pa.returncode, pb.returncode)
+    assert rc_a in (1, 2) and rc_b in (1, 2) and 2 in (rc_a, rc_b)
     refused = {"sensor": "node 'brain' is not running the same run as node 'sensor' (neurosim/demo_two/"
                          f"{run_id}): params.vigilance is 0.85 there, 0.999 here",
                "brain": "node 'sensor' is not running the same run as node 'brain' (neurosim/demo_two/"
