@@ -9,7 +9,8 @@ runtime-settable), and ``watch?output=ADDRESS`` (an output, ``LINK.w`` or
 ``neurosim/<network>/<run>/_watch/`` every step).
 
 The queryable's callback only queues the query; the node answers at its step
-barrier, so control never races the groups. Requests and replies are small JSON
+barrier, so control never races the groups. The queue is bounded: a flood of
+queries is answered "busy" at once and counted, never stalls a step. Requests and replies are small JSON
 objects; a value is read as a YAML scalar and checked by the parameter's
 declaration — nothing is evaluated.
 """
@@ -25,10 +26,12 @@ import numpy as np
 
 from . import checkpoint
 from .errors import NeurosimError, TransportError
-from .transport import Encoder, decode, open_session, zenoh_config
+from .transport import Encoder, decode, endpoints_of, open_session, zenoh_config
 from .yamlio import parse_scalar
 
 COMMANDS = ("status", "stop", "save", "param", "watch")
+# queries held for the next step barrier; more are refused at once ("busy")
+MAX_PENDING = 64
 
 
 class ControlServer:
@@ -39,11 +42,24 @@ class ControlServer:
         self.net = net
         self.local = local
         self.save_dir = save_dir
-        self.pending: queue.SimpleQueue = queue.SimpleQueue()
+        self.pending: queue.Queue = queue.Queue(MAX_PENDING)
         self.watched: dict[str, tuple] = {}
         self.stop_requested = False
+        self.refused = 0          # queries answered "busy" (a flood)
         self.t0 = time.perf_counter()
-        self.q = session.declare_queryable(f"{prefix}/_node/{node}/ctl/*", self.pending.put)
+        self.q = session.declare_queryable(f"{prefix}/_node/{node}/ctl/*", self._queue)
+
+    def _queue(self, query) -> None:
+        """Zenoh's thread: hold the query for the step barrier, or refuse it when full."""
+        try:
+            self.pending.put_nowait(query)
+        except queue.Full:
+            self.refused += 1
+            try:
+                query.reply_err(json.dumps({"error": f"node '{self.node}' is busy: {MAX_PENDING} control "
+                                                     f"requests already wait for its next step"}).encode())
+            finally:
+                query.drop()
 
     def serve(self) -> None:
         """At the step barrier: answer the queued queries, publish watched outputs."""
@@ -114,10 +130,20 @@ class ControlServer:
             pub.undeclare()
 
 
+def client_config(connect=(), config_file=None, auth: dict | None = None):
+    """A client session's configuration (it never listens): to one or more nodes'
+    endpoints, with the operator's or viewer's credentials when given."""
+    conf = zenoh_config(connect=connect, config_file=config_file, auth=auth, mode="client")
+    if not endpoints_of(conf)[1]:
+        raise NeurosimError("give --connect ENDPOINT (a node's --listen endpoint, e.g. tcp/127.0.0.1:7447), "
+                            "or a --zenoh-config that connects")
+    return conf
+
+
 def request(prefix: str, node: str, command: str, params: str = "", connect=(), config_file=None,
-            timeout: float = 5.0) -> dict:
+            timeout: float = 5.0, auth: dict | None = None) -> dict:
     """Send one control request to a node and return its JSON reply."""
-    with open_session(zenoh_config(connect=connect, config_file=config_file)) as s:
+    with open_session(client_config(connect, config_file, auth)) as s:
         sel = f"{prefix}/_node/{node}/ctl/{command}" + (f"?{params}" if params else "")
         deadline = time.monotonic() + timeout
         while True:
@@ -131,13 +157,13 @@ def request(prefix: str, node: str, command: str, params: str = "", connect=(), 
 
 
 def watch(prefix: str, node: str, output: str, connect=(), config_file=None, count: int | None = None,
-          timeout: float = 10.0, on_array=None) -> int:
+          timeout: float = 10.0, on_array=None, auth: dict | None = None) -> int:
     """Ask ``node`` to publish ``output`` and print one line per step it sends."""
-    info = request(prefix, node, "watch", f"output={output}", connect, config_file, timeout)
+    info = request(prefix, node, "watch", f"output={output}", connect, config_file, timeout, auth)
     dtype, shape = np.dtype(info["dtype"]), tuple(info["shape"])
     q: queue.SimpleQueue = queue.SimpleQueue()
     n = 0
-    with open_session(zenoh_config(connect=connect, config_file=config_file)) as s:
+    with open_session(client_config(connect, config_file, auth)) as s:
         sub = s.declare_subscriber(info["key"], lambda smp: q.put(smp.payload.to_bytes()))
         try:
             while count is None or n < count:

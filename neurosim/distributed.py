@@ -18,11 +18,14 @@ the peer and the step.
 from __future__ import annotations
 
 import json
-import os
+import logging
+import secrets
+import shutil
 import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -30,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from . import checkpoint
+from .auth import check_exposure, write_credentials
 from .errors import SpecError, TransportError
 from .group import EndOfData
 from .loop import Observer, Progress, Recording, RunLoop
@@ -37,7 +41,9 @@ from .network import Network, build
 from .plan import Block, GroupTask, Plan, ScaleTask, Task, with_prefetch, with_threads
 from .record import NpyStream
 from .spec import NetworkSpec
-from .transport import Encoder, Fabric, open_session, zenoh_config
+from .transport import Encoder, Fabric, endpoints_of, open_session, zenoh_config
+
+log = logging.getLogger(__name__)
 
 
 def placement_of(spec: NetworkSpec) -> dict[str, tuple[str, ...]]:
@@ -211,6 +217,8 @@ class NodeOptions:
     connect: list[str] = field(default_factory=list)
     zenoh_config: str | None = None
     prefetch: bool = False
+    auth: dict | None = None      # an --auth file (neurosim.auth): credentials and access control
+    insecure: bool = False        # accept unauthenticated endpoints off loopback
 
 
 class _NodeRunner:
@@ -433,7 +441,7 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
     try:
         if load_state is not None:
             checkpoint.load(net, load_state, only=local)
-        conf = zenoh_config(opts.listen, opts.connect, opts.zenoh_config)
+        conf = _node_config(opts, peers)
         with open_session(conf) as session:
             fabric = Fabric(session, prefix, opts.node, peers)
             try:
@@ -497,6 +505,25 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
         net.close()
 
 
+def _node_config(opts: NodeOptions, peers: list[str]):
+    """The node's Zenoh configuration, refused when it would expose the run:
+    an endpoint off loopback on which nobody has to authenticate (unless
+    ``--insecure``), or credentials of another node."""
+    auth = opts.auth
+    if auth is not None and "access_control" in auth and auth["user"] != opts.node:
+        raise SpecError(f"--auth: these are the credentials of '{auth['user']}', not of node '{opts.node}'")
+    conf = zenoh_config(opts.listen, opts.connect, opts.zenoh_config, auth=auth)
+    listen, connect, whole = endpoints_of(conf)
+    if peers and not listen and not connect:
+        raise SpecError(f"node '{opts.node}' has no endpoint to meet {', '.join(peers)}: give --listen "
+                        f"ENDPOINT (e.g. tcp/127.0.0.1:7447) and/or --connect ENDPOINT")
+    open_eps = check_exposure(listen, connect, whole, opts.insecure)
+    if open_eps and auth is None:
+        log.warning("node '%s': %s unauthenticated (any local user can join the run; give --auth FILE)",
+                    opts.node, ", ".join(open_eps))
+    return conf
+
+
 def _receives(net):
     for task in net.plan.tasks():
         if isinstance(task, _Receive):
@@ -516,12 +543,57 @@ def free_ports(n: int) -> list[int]:
     return ports
 
 
+def _wait_nodes(procs: dict, codes: dict, timeout: float) -> None:
+    """Wait for every node; when one fails, give the others the time to stop by
+    themselves, then kill them. SIGTERM or Ctrl-C to this process is passed on to
+    every node (they stop at one common step), and the wait goes on."""
+    deadline = None
+    stopping = []
+
+    def on_term(signum, frame):
+        stopping.append(signum)
+    main_thread = threading.current_thread() is threading.main_thread()   # (only it may set handlers)
+    old = {sig: signal.signal(sig, on_term) for sig in (signal.SIGINT, signal.SIGTERM)} if main_thread else {}
+    try:
+        while len(codes) < len(procs):
+            if stopping:
+                for node, (p, _log) in procs.items():
+                    if node not in codes:
+                        p.send_signal(signal.SIGTERM)
+                if deadline is None or len(stopping) > 1:   # a second signal: do not wait long
+                    deadline = time.monotonic() + (timeout + 10 if len(stopping) == 1 else 2)
+                stopping.clear()
+            for node, (p, _log) in procs.items():
+                if node not in codes and p.poll() is not None:
+                    codes[node] = p.returncode
+                    if p.returncode and deadline is None:
+                        deadline = time.monotonic() + timeout + 10  # the others stop by themselves
+            if deadline is not None and time.monotonic() > deadline:
+                for node, (p, _log) in procs.items():
+                    if node not in codes:
+                        p.kill()
+                        codes[node] = p.wait()
+            time.sleep(0.02)
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
+
+
 def launch(network_file: Path, spec: NetworkSpec, *, steps: int | None, out_dir: Path, seed: int = 0,
            mode: str = "sync", timeout: float = 5.0, save_state: Path | None = None,
            load_state: Path | None = None, overrides: list[str] | None = None,
-           extra: list[str] | None = None) -> dict:
-    """Start one OS process per node on this machine (loopback, a full mesh of
-    explicit endpoints), wait for all, gather their results in ``out_dir``."""
+           extra: list[str] | None = None, on_start=None, authenticate: bool = True) -> dict:
+    """Start one OS process per node on this machine, wait for all, gather their
+    results in ``out_dir``.
+
+    The nodes meet on loopback only (a full mesh of explicit endpoints) and
+    authenticate with credentials made for this run alone (:mod:`neurosim.auth`;
+    the operator's and viewer's ``--auth`` files are in ``out_dir/auth-RUN`` while
+    it runs, and deleted after). ``on_start(info)`` is told the run id, the
+    endpoints and those files once the nodes are started. ``SIGTERM`` or Ctrl-C
+    stops every node at one common step (and saves their state when asked).
+    ``authenticate=False`` (for measuring what authentication costs) starts the
+    nodes on loopback without credentials."""
     if not spec.placement:
         raise SpecError(f"{spec.source}: the network has no placement: section (which node runs which groups)")
     if steps is None:
@@ -534,48 +606,43 @@ def launch(network_file: Path, spec: NetworkSpec, *, steps: int | None, out_dir:
         raise SpecError(f"--steps {steps}: expected a number of steps ≥ 0")
     nodes = list(spec.placement)
     ports = free_ports(len(nodes))
-    run_id = f"r{os.getpid()}x{time.time_ns() % 10**9}"
+    run_id = f"r{secrets.token_hex(6)}"
     out_dir.mkdir(parents=True, exist_ok=True)
+    auth_dir = out_dir / f"auth-{run_id}"
+    creds = write_credentials(auth_dir, placement_of(spec), f"neurosim/{spec.name}/{run_id}") if authenticate else {}
+    endpoints = {node: f"tcp/127.0.0.1:{ports[i]}" for i, node in enumerate(nodes)}
     procs = {}
-    for i, node in enumerate(nodes):
-        cmd = [sys.executable, "-m", "neurosim.cli", "node", str(network_file), "--node", node,
-               "--run", run_id, "--listen", f"tcp/127.0.0.1:{ports[i]}", "--mode", mode,
-               "--timeout", str(timeout), "--seed", str(seed), "--out", str(out_dir), "--no-progress"]
-        for j, other in enumerate(nodes):
-            if j != i:  # a full mesh of explicit endpoints
-                cmd += ["--connect", f"tcp/127.0.0.1:{ports[j]}"]
-        if steps is not None:
-            cmd += ["--steps", str(steps)]
-        if save_state is not None:
-            cmd += ["--save-state", str(save_state / node)]
-        if load_state is not None:
-            cmd += ["--load-state", str(load_state / node)]
-        for o in overrides or []:
-            cmd += ["--set", o]
-        cmd += extra or []
-        log_path = out_dir / f"node-{node}.log"
-        procs[node] = (subprocess.Popen(cmd, stdout=open(log_path, "w"), stderr=subprocess.STDOUT,
-                                        start_new_session=True), log_path)
     codes = {}
-    deadline = None
     try:
-        while len(codes) < len(procs):
-            for node, (p, _log) in procs.items():
-                if node not in codes and p.poll() is not None:
-                    codes[node] = p.returncode
-                    if p.returncode and deadline is None:
-                        deadline = time.monotonic() + timeout + 10  # the others stop by themselves
-            if deadline is not None and time.monotonic() > deadline:
-                for node, (p, _log) in procs.items():
-                    if node not in codes:
-                        p.kill()
-                        codes[node] = p.wait()
-            time.sleep(0.02)
-    except KeyboardInterrupt:
-        for p, _log in procs.values():
-            p.send_signal(signal.SIGTERM)
-        for node, (p, _log) in procs.items():
-            codes[node] = p.wait(timeout=timeout + 10)
+        for node in nodes:
+            cmd = [sys.executable, "-m", "neurosim.cli", "node", str(network_file), "--node", node,
+                   "--run", run_id, "--listen", endpoints[node], "--mode", mode,
+                   *(["--auth", str(creds[node])] if creds else []), "--timeout", str(timeout), "--seed", str(seed), "--out", str(out_dir), "--no-progress"]
+            for other in nodes:
+                if other != node:  # a full mesh of explicit endpoints
+                    cmd += ["--connect", endpoints[other]]
+            if steps is not None:
+                cmd += ["--steps", str(steps)]
+            if save_state is not None:
+                cmd += ["--save-state", str(save_state / node)]
+            if load_state is not None:
+                cmd += ["--load-state", str(load_state / node)]
+            for o in overrides or []:
+                cmd += ["--set", o]
+            cmd += extra or []
+            log_path = out_dir / f"node-{node}.log"
+            procs[node] = (subprocess.Popen(cmd, stdout=open(log_path, "w"), stderr=subprocess.STDOUT,
+                                            start_new_session=True), log_path)
+        if on_start is not None:
+            on_start({"run_id": run_id, "endpoints": endpoints, "operator": creds.get("operator"),
+                      "viewer": creds.get("viewer")})
+        _wait_nodes(procs, codes, timeout)
+    finally:
+        for node, (p, _log) in procs.items():   # (an error in this process: no node outlives it)
+            if p.poll() is None:
+                p.kill()
+                codes.setdefault(node, p.wait())
+        shutil.rmtree(auth_dir, ignore_errors=True)
     manifests = {}
     for node in nodes:
         m = out_dir / f"manifest-{node}.json"

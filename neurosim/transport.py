@@ -103,24 +103,52 @@ def decode(payload: bytes, dtype: np.dtype, shape: tuple[int, ...]) -> tuple[int
     return step, it, np.frombuffer(payload, dtype=dtype, offset=hs).reshape(shape)
 
 
-def zenoh_config(listen=(), connect=(), config_file: str | None = None):
-    """Explicit endpoints, multicast scouting off (unless a config file says
-    otherwise); ``config_file`` passes Zenoh's own settings (TLS, access control)."""
+def zenoh_config(listen=(), connect=(), config_file: str | None = None, auth: dict | None = None,
+                 mode: str = "peer"):
+    """A Zenoh configuration: ``config_file`` (Zenoh's own settings: TLS, access
+    control), then ``auth`` (an ``--auth`` file: user–password credentials and the
+    run's access control, see :mod:`neurosim.auth`), then explicit endpoints.
+
+    Nothing listens unless asked (no ``--listen`` and no ``listen:`` in the file:
+    no listener at all, where Zenoh would open every interface); multicast
+    scouting is off unless the file turns it on explicitly. ``mode="client"`` is
+    for control and watching: a client never listens nor routes for others."""
     import zenoh
     if config_file:
         try:
             conf = zenoh.Config.from_file(config_file)
         except Exception as e:
             raise TransportError(f"{config_file}: not a valid Zenoh configuration ({e})") from None
+        if json.loads(conf.get_json("mode")) is None:
+            conf.insert_json5("mode", json.dumps(mode))
     else:
         conf = zenoh.Config()
-        conf.insert_json5("mode", '"peer"')
+        conf.insert_json5("mode", json.dumps(mode))
+    if json.loads(conf.get_json("scouting/multicast/enabled")) is None:  # (None: the file did not say)
         conf.insert_json5("scouting/multicast/enabled", "false")
     if listen:
         conf.insert_json5("listen/endpoints", json.dumps(list(listen)))
+    elif isinstance(json.loads(conf.get_json("listen/endpoints")), dict):  # Zenoh's per-mode default
+        conf.insert_json5("listen/endpoints", "[]")
     if connect:
         conf.insert_json5("connect/endpoints", json.dumps(list(connect)))
+    if auth:
+        usrpwd = {k: auth[k] for k in ("user", "password", "dictionary_file") if k in auth}
+        conf.insert_json5("transport/auth/usrpwd", json.dumps(usrpwd))
+        if "access_control" in auth:
+            conf.insert_json5("access_control", json.dumps(auth["access_control"]))
     return conf
+
+
+def endpoints_of(conf) -> tuple[list[str], list[str], dict]:
+    """(listen endpoints, connect endpoints, the whole configuration as JSON)."""
+    whole = {k: json.loads(conf.get_json(k)) for k in ("listen", "connect", "transport")}
+
+    def eps(v):
+        if isinstance(v, dict):  # per-mode lists
+            v = v.get(json.loads(conf.get_json("mode")) or "peer") or []
+        return [str(e) for e in v or []]
+    return eps(whole.get("listen", {}).get("endpoints")), eps(whole.get("connect", {}).get("endpoints")), whole
 
 
 class Inbox:

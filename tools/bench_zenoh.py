@@ -7,7 +7,9 @@ in the same run on loopback:
   ``a.src → b.relay → a.sink`` (every step crosses twice), half the time per step
   minus the same network's time per step in one process;
 - ``split20_hz``: a 20-group chain of 1,000-neuron numba groups split 10 + 10 over
-  two nodes, steps per second (the producer may run ``window`` steps ahead).
+  two nodes, steps per second (the producer may run ``window`` steps ahead);
+- the same with ``_auth``: both sides authenticated (user–password) under the
+  run's access control, as ``neurosim launch`` runs by default.
 """
 from __future__ import annotations
 
@@ -38,10 +40,14 @@ def _single_rate(spec, steps: int) -> float:
         return steps / (time.perf_counter() - t0)
 
 ECHO = r"""
-import sys, zenoh, threading
+import json, sys, zenoh, threading
 port = sys.argv[1]
 c = zenoh.Config(); c.insert_json5("mode", '"peer"'); c.insert_json5("scouting/multicast/enabled", "false")
 c.insert_json5("connect/endpoints", f'["tcp/127.0.0.1:{port}"]')
+if len(sys.argv) > 2:   # credentials (and the access control) of a node of the run
+    auth = json.load(open(sys.argv[2]))
+    c.insert_json5("transport/auth/usrpwd", json.dumps({k: auth[k] for k in ("user", "password", "dictionary_file")}))
+    c.insert_json5("access_control", json.dumps(auth["access_control"]))
 with zenoh.open(c) as s:
     pub = s.declare_publisher("bench/pong")
     done = threading.Event()
@@ -57,7 +63,9 @@ with zenoh.open(c) as s:
 """
 
 
-def raw(quick: bool) -> dict:
+def raw(quick: bool, auth: bool = False) -> dict:
+    """The ping-pong; with ``auth``, both sessions authenticate as two nodes of a run
+    and apply its access control (:mod:`neurosim.auth`), as ``launch`` does."""
     import queue
 
     import zenoh
@@ -66,12 +74,24 @@ def raw(quick: bool) -> dict:
     c.insert_json5("mode", '"peer"')
     c.insert_json5("scouting/multicast/enabled", "false")
     c.insert_json5("listen/endpoints", f'["tcp/127.0.0.1:{port}"]')
+    echo_args = []
+    suffix = "_auth" if auth else ""
+    if auth:
+        from neurosim.auth import read_auth, write_credentials
+        files = write_credentials(Path(tempfile.mkdtemp(prefix="nsauth-")) / "auth",
+                                  {"a": ("src",), "b": ("relay",)}, "bench")
+        mine = read_auth(files["a"])
+        c.insert_json5("transport/auth/usrpwd", json.dumps({k: mine[k] for k in ("user", "password",
+                                                                                 "dictionary_file")}))
+        c.insert_json5("access_control", json.dumps(mine["access_control"]))
+        echo_args = [str(files["b"])]
     out = {}
     with zenoh.open(c) as s:
         q = queue.SimpleQueue()
         sub = s.declare_subscriber("bench/pong", lambda smp: q.put(smp.payload.to_bytes()))
         pub = s.declare_publisher("bench/ping")
-        echo = subprocess.Popen([sys.executable, "-c", ECHO, str(port)], stdout=subprocess.PIPE, text=True)
+        echo = subprocess.Popen([sys.executable, "-c", ECHO, str(port), *echo_args], stdout=subprocess.PIPE,
+                                text=True)
         try:
             assert echo.stdout.readline().strip() == "ready"
             for size, key in ((1024, "1kb"), (65536, "64kb")):
@@ -93,7 +113,7 @@ def raw(quick: bool) -> dict:
                     pub.put(payload)
                     q.get(timeout=10)
                     rtts.append(time.perf_counter() - t0)
-                out[f"raw_oneway_us_{key}"] = round(1e6 * float(np.median(rtts)) / 2, 2)
+                out[f"raw_oneway_us_{key}{suffix}"] = round(1e6 * float(np.median(rtts)) / 2, 2)
             pub.put(b"stop")
         finally:
             echo.wait(timeout=20)
@@ -120,8 +140,9 @@ def _steps_per_s(manifest_nodes, node):
     return manifest_nodes[node]["steady_steps_per_s"]  # after the first step (compilation)
 
 
-def hop(quick: bool) -> dict:
+def hop(quick: bool, auth: bool = False) -> dict:
     out = {}
+    suffix = "_auth" if auth else ""
     d = Path(tempfile.mkdtemp(prefix="nshop-"))
     steps = 500 if quick else 3000
     for size, key in ((256, "1kb"), (16384, "64kb")):
@@ -129,14 +150,14 @@ def hop(quick: bool) -> dict:
         f.write_text(HOP.replace("SIZE", str(size)))
         spec = load_spec(f)
         single = _single_rate(spec, steps)
-        res = launch(f, spec, steps=steps, out_dir=d / f"run{size}")
+        res = launch(f, spec, steps=steps, out_dir=d / f"run{size}{suffix}", authenticate=auth)
         two = _steps_per_s(res["nodes"], "a")
-        out[f"hop_oneway_us_{key}"] = round((1e6 / two - 1e6 / single) / 2, 2)
-        out[f"hop_steps_per_s_{key}"] = two
+        out[f"hop_oneway_us_{key}{suffix}"] = round((1e6 / two - 1e6 / single) / 2, 2)
+        out[f"hop_steps_per_s_{key}{suffix}"] = two
     return out
 
 
-def split20(quick: bool) -> dict:
+def split20(quick: bool, auth: bool = False) -> dict:
     d = Path(tempfile.mkdtemp(prefix="nssplit-"))
     lines = ["network: split20", "groups:", "  src: {type: basic.noise, size: 1000}"]
     links = ["links:", "  - {from: src, to: n0, type: one_to_one}"]
@@ -151,16 +172,17 @@ def split20(quick: bool) -> dict:
     steps = 2000 if quick else 10000
     spec = load_spec(f)
     single = round(_single_rate(spec, steps), 1)
-    res = launch(f, spec, steps=steps, out_dir=d / "run")
-    return {"split20_hz": min(n["steady_steps_per_s"] for n in res["nodes"].values()),
+    res = launch(f, spec, steps=steps, out_dir=d / ("run_auth" if auth else "run"), authenticate=auth)
+    return {"split20_hz" + ("_auth" if auth else ""): min(n["steady_steps_per_s"] for n in res["nodes"].values()),
             "split20_single_process_hz": single}
 
 
 def run(quick: bool = False) -> dict:
     out = {}
-    for part in (raw, hop, split20):
-        out.update(part(quick))
-    for k in ("1kb", "64kb"):
+    for auth in (False, True):   # without and with authentication and access control, side by side
+        for part in (raw, hop, split20):
+            out.update(part(quick, auth))
+    for k in ("1kb", "64kb", "1kb_auth", "64kb_auth"):
         out[f"hop_over_raw_{k}"] = round(out[f"hop_oneway_us_{k}"] / out[f"raw_oneway_us_{k}"], 2)
     return out
 
