@@ -157,7 +157,13 @@ def _node_options(args, node):
     from .distributed import NodeOptions
     return NodeOptions(node=node, mode=args.mode, timeout=args.timeout, wait_peers=args.wait_peers,
                        window=args.window, run_id=args.run, listen=args.listen or [],
-                       connect=args.connect or [], zenoh_config=args.zenoh_config, prefetch=args.prefetch)
+                       connect=args.connect or [], zenoh_config=args.zenoh_config, prefetch=args.prefetch,
+                       auth=_auth(args), insecure=args.insecure)
+
+
+def _auth(args):
+    from .auth import read_auth
+    return read_auth(args.auth) if getattr(args, "auth", None) else None
 
 
 def cmd_node(args):
@@ -180,10 +186,33 @@ def cmd_launch(args):
     res = launch(Path(args.network), spec, steps=args.steps, out_dir=out, seed=args.seed, mode=args.mode,
                  timeout=args.timeout, save_state=Path(args.save_state) if args.save_state else None,
                  load_state=Path(args.load_state) if args.load_state else None, overrides=args.set,
-                 extra=["--record", args.record] if args.record else None)
+                 extra=["--record", args.record] if args.record else None, on_start=_announce(args.network))
     for n, info in res["nodes"].items():
         print(f"node {n}: {info['steps']} steps ({info['steps_per_s']} steps/s), {info['stopped']}")
     print(f"results in {out}")
+    return 0
+
+
+def _announce(network):
+    def say(info):
+        first = next(iter(info["endpoints"].values()))
+        print(f"run {info['run_id']}: nodes on loopback, authenticated with credentials made for this run.\n"
+              f"  control: neurosim ctl {network} status --run {info['run_id']} --connect {first} "
+              f"--auth {info['operator']}\n"
+              f"  (the viewer's read-only credentials: {info['viewer']}; both are deleted when the run ends)",
+              flush=True)
+    return say
+
+
+def cmd_auth(args):
+    from .auth import write_credentials
+    from .distributed import placement_of
+    spec = _load(args)
+    files = write_credentials(Path(args.output), placement_of(spec), _prefix(spec, args.run or "*"))
+    for user, f in files.items():
+        role = "node" if user in placement_of(spec) else user
+        print(f"{role:8s} {user}: --auth {f}")
+    print(f"copy each node's file and {Path(args.output) / 'users.txt'} to its machine only (they are secrets)")
     return 0
 
 
@@ -220,8 +249,13 @@ def cmd_ctl(args):
         if args.command_name == "save" and args.arg:
             raise SpecError(f"ctl save {args.arg}: a node saves only to the --save-state folder it was "
                             f"started with (no folder is taken from the network)")
+    auth = _auth(args)
+    from .auth import VIEWER, VIEWER_COMMANDS
+    if auth is not None and auth["user"] == VIEWER and args.command_name not in VIEWER_COMMANDS:
+        raise SpecError(f"ctl {args.command_name}: the viewer's credentials may only ask "
+                        f"{' and '.join(VIEWER_COMMANDS)}; give the operator's --auth file")
     reply = request(_prefix(spec, args.run), node, args.command_name, params, args.connect or [],
-                    args.zenoh_config, args.timeout)
+                    args.zenoh_config, args.timeout, auth=auth)
     print(json.dumps(reply, indent=1))
     return 0
 
@@ -234,7 +268,7 @@ def cmd_watch(args):
     group = spec.links[r.link].target if r.kind == "weights" else r.group
     node = _node_for(spec, group, args.node)
     watch(_prefix(spec, args.run), node, args.output, args.connect or [], args.zenoh_config,
-          count=args.count, timeout=args.timeout)
+          count=args.count, timeout=args.timeout, auth=_auth(args))
     return 0
 
 
@@ -325,6 +359,10 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--listen", action="append", metavar="ENDPOINT", help="e.g. tcp/0.0.0.0:7447; repeatable")
     p.add_argument("--connect", action="append", metavar="ENDPOINT", help="e.g. tcp/HOST:7447; repeatable")
     p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config (TLS, access control, ...)")
+    p.add_argument("--auth", metavar="FILE", help="this node's credentials and the run's access control "
+                                                  "(made by neurosim auth)")
+    p.add_argument("--insecure", action="store_true",
+                   help="accept endpoints off loopback on which nobody has to authenticate")
     p.add_argument("--wait-peers", type=float, default=30.0, help="seconds to wait for the other nodes")
     p.add_argument("--window", type=int, default=16, help="max steps a producer runs ahead (sync; default 16)")
     p.add_argument("--threads", type=int, default=1, help="worker threads (default 1)")
@@ -339,11 +377,20 @@ def make_parser() -> argparse.ArgumentParser:
     dist_args(p)
     p.set_defaults(func=cmd_launch)
 
+    p = sub.add_parser("auth", help="make credentials for the nodes, operator and viewer of a distributed "
+                                    "network (for neurosim node/ctl/watch --auth)")
+    _net_args(p, network_optional=False)
+    p.add_argument("-o", "--output", required=True, metavar="DIR", help="a new folder (owner-only)")
+    p.add_argument("--run", help="only for this run id (default: any run of the network)")
+    p.set_defaults(func=cmd_auth)
+
     def fabric_args(p):
         p.add_argument("--run", default="main", help="run id of the nodes (default main)")
         p.add_argument("--node", help="the node (default: the one that runs the group)")
         p.add_argument("--connect", action="append", metavar="ENDPOINT", help="a node's endpoint; repeatable")
         p.add_argument("--zenoh-config", metavar="FILE")
+        p.add_argument("--auth", metavar="FILE", help="the operator's or viewer's credentials (neurosim auth, "
+                                                      "or the files neurosim launch prints)")
         p.add_argument("--timeout", type=float, default=10.0)
 
     p = sub.add_parser("ctl", help="control a running node: status, stop, save, param G.P[=V]")
