@@ -402,7 +402,10 @@ class _Backpressure(Observer):
 
     def before_step(self, loop, step):
         if loop.stop_reason is None:
-            self.runner.wait_consumers(step)
+            try:
+                self.runner.wait_consumers(step)
+            except EndOfData:      # every consumer has ended: this node's work is read by nobody
+                loop.request_stop("end of data")
 
 
 class _Report(Observer):
