@@ -121,7 +121,8 @@ def _leaky_step_diag(v, w, x, inv_tau, theta, out):
 
 @register_group("basic.leaky")
 class Leaky(Group):
-    """Leaky integrator neurons:
+    """Leaky integrator neurons: each potential V_i relaxes towards its weighted
+    input with the time constant τ and fires above the threshold θ.
 
         τ dV_i/dt = −V_i + Σ_j w_ij x_j − Σ_j w'_ij z_j,     y_i = [V_i − θ]⁺
 
@@ -213,7 +214,8 @@ class WinnerTakeAll(Group):
 
 @register_group("basic.prototypes")
 class Prototypes(Group):
-    """Vigilance-gated prototype recruitment (ART-like), over preallocated capacity:
+    """Vigilance-gated prototype recruitment (ART-like), over a preallocated
+    capacity: a free neuron learns the input when no prototype is similar enough.
 
         s_k = 1 − mean_j |w_kj − x_j|                 (similarity to prototype k)
         if max_k s_k < v (or no prototype yet): recruit k* = next free neuron, s_k* = 1

@@ -82,16 +82,26 @@ def _current_data(d: Path) -> str | None:
 def read(directory: str | Path) -> tuple[dict[str, np.ndarray], dict]:
     d = Path(directory)
     mpath = d / "manifest.json"
+    if d.is_file():
+        hint = (f"give the folder {d.parent}" if d.name == "manifest.json"
+                else "give the folder that --save-state wrote")
+        raise BuildError(f"{d}: this is a file; a checkpoint is the folder that holds manifest.json "
+                         f"and its state-….npz ({hint})")
     if not d.is_dir():
         raise BuildError(f"{d}: checkpoint directory not found")
     try:
-        manifest = json.loads(mpath.read_text())
+        manifest = json.loads(mpath.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise BuildError(f"{mpath}: not found ({d} is not a neurosim checkpoint; "
                          f"make one with --save-state)") from None
     except json.JSONDecodeError as e:
-        raise BuildError(f"{mpath}:{e.lineno}: corrupted checkpoint manifest ({e.msg})") from None
-    if manifest.get("kind") != "neurosim-checkpoint":
+        # e.msg alone ends in "starting at": the position is in lineno/colno
+        where = f"{e.msg} column {e.colno}" if e.msg.endswith(" at") else f"{e.msg} at column {e.colno}"
+        raise BuildError(f"{mpath}:{e.lineno}: corrupted checkpoint manifest: not valid JSON ({where}); "
+                         f"nothing was loaded (the file was cut or edited: save the state again)") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise BuildError(f"{mpath}: cannot read the checkpoint manifest ({e})") from None
+    if not isinstance(manifest, dict) or manifest.get("kind") != "neurosim-checkpoint":
         raise BuildError(f"{mpath}: not a neurosim checkpoint manifest")
     if manifest.get("format") != FORMAT:
         raise BuildError(f"{mpath}: checkpoint format {manifest.get('format')!r}, this neurosim reads {FORMAT}")

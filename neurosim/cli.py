@@ -51,6 +51,9 @@ def _load(args):
 # ------------------------------------------------------------------ commands
 def cmd_run(args):
     from . import session
+    if args.steps is not None and args.steps < 1:   # 0 steps would leave an empty run folder
+        raise SpecError(f"--steps {args.steps}: expected a number of steps ≥ 1 (or leave --steps out to "
+                        f"run until the sources end)")
     spec = _load(args)
     out = Path(args.out) if args.out else Path("runs") / f"{spec.name}-{time.strftime('%Y%m%d-%H%M%S')}"
     res = session.run(spec, steps=args.steps, seed=args.seed, out_dir=out, threads=args.threads,
@@ -130,8 +133,18 @@ def cmd_graph(args):
 
 
 def cmd_list(args):
-    from .describe import list_text
-    print(list_text(args.type))
+    from .describe import _describe, list_text
+    from .registry import GROUPS, RULES, TOPOLOGIES
+    name = args.type
+    if name is not None and not any(name in reg for reg in (GROUPS, TOPOLOGIES, RULES)):
+        # a family (`basic`, `io.`): its types, as the whole list shows them
+        family = [(n, cls) for n, cls in GROUPS.items() if n.startswith(name.rstrip(".") + ".")]
+        if family:
+            print(f"Group types of the {name.rstrip('.')} family:")
+            print("\n".join(_describe(GROUPS, cls, full=False) for _n, cls in family))
+            print("\n`neurosim list TYPE` shows the whole documentation of one type.")
+            return 0
+    print(list_text(name))
     return 0
 
 
@@ -148,7 +161,7 @@ def cmd_schema(args):
 
 def cmd_plot(args):
     from .plot import plot_run
-    out = plot_run(args.run_dir, args.output)
+    out = plot_run(args.run_dir, args.output, outputs=_records(args.outputs), log=args.log)
     print(f"wrote {out}")
     return 0
 
@@ -274,7 +287,8 @@ def cmd_watch(args):
 
 def _net_args(p, network_optional=True):
     p.add_argument("network", nargs="?" if network_optional else None,
-                   help=f"the network YAML file (default: networks/{DEFAULT_NETWORK})")
+                   help=f"the network YAML file (default: networks/{DEFAULT_NETWORK})" if network_optional
+                   else "the network YAML file")
     p.add_argument("--set", action="append", metavar="K=V",
                    help="override a network param (vigilance=0.9) or any field by dotted path "
                         "(groups.pr.params.threshold=0.8); repeatable")
@@ -334,9 +348,13 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="FILE")
     p.set_defaults(func=cmd_schema)
 
-    p = sub.add_parser("plot", help="plot a run directory: activities over steps, timings")
+    p = sub.add_parser("plot", help="plot a run directory: small outputs as lines, others as heatmaps "
+                                    "of the neurons ever active, over steps; timings")
     p.add_argument("run_dir")
-    p.add_argument("-o", "--output", metavar="FILE.png")
+    p.add_argument("-o", "--output", metavar="FILE.png", help="default RUN_DIR/activity.png")
+    p.add_argument("--outputs", metavar="G.OUT,...",
+                   help="only these recordings, in this order (G for G.out; default all, with the timings)")
+    p.add_argument("--log", action="store_true", help="logarithmic colour scale and y axis")
     p.set_defaults(func=cmd_plot)
 
     def dist_args(p):

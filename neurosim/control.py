@@ -1,8 +1,10 @@
 """Control and inspection of a running node over Zenoh queryables.
 
 Keys (under ``neurosim/<network>/<run>/_node/<node>/ctl/``): ``status`` (step,
-rate, per-group timings), ``stop``, ``save`` (a checkpoint now, to the node's
-``--save-state`` folder only: no path comes from the network),
+rate, per-group timings), ``stop``, ``save`` (a checkpoint, to the node's
+``--save-state`` folder only: no path comes from the network; in a synchronous
+distributed run, ``stop`` and ``save`` happen on every node at one step, which
+the reply gives),
 ``param?group=G&name=P[&value=V]`` (get, or set a parameter the group declares
 runtime-settable), and ``watch?output=ADDRESS`` (an output, ``LINK.w`` or
 ``G.state.NAME``: the node starts publishing it under
@@ -42,6 +44,9 @@ class ControlServer:
         self.net = net
         self.local = local
         self.save_dir = save_dir
+        # a distributed synchronous run: stop and save happen on every node at one
+        # step; ``cut(action, reason)`` proposes it and returns the step
+        self.cut = None
         self.pending: queue.Queue = queue.Queue(MAX_PENDING)
         self.watched: dict[str, tuple] = {}
         self.stop_requested = False
@@ -89,6 +94,9 @@ class ControlServer:
                     "rate": round(self.net.step_count / el, 2) if el > 0 else None,
                     "timings_us": {k: v for k, v in self.net.timings().items() if k in self.local}}
         if command == "stop":
+            if self.cut is not None:
+                return {"node": self.node, "stopping_at_step": self.cut("stop", "stopped by request"),
+                        "nodes": "all"}
             self.stop_requested = True
             return {"node": self.node, "stopping_after_step": self.net.step_count}
         if command == "save":
@@ -99,6 +107,9 @@ class ControlServer:
             d = self.save_dir
             if d is None:
                 raise NeurosimError("no folder: start the node with --save-state DIR")
+            if self.cut is not None:   # every node saves its part at one step: one consistent cut
+                return {"node": self.node, "saving_at_step": self.cut("save", "saved by request"),
+                        "folder": str(d), "nodes": "all"}
             checkpoint.save(self.net, d, only=self.local)
             return {"node": self.node, "saved": str(d), "step": self.net.step_count}
         if command == "param":

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import inspect
 import re
+import sys
 from pathlib import Path
 
-from .errors import SpecError
+from .errors import BuildError, SpecError
 from .loop import RunLoop
 from .plan import ScaleTask
 from .params import REQUIRED
@@ -66,6 +67,10 @@ def _describe(reg, cls, full: bool) -> str:
         lines.append("   rules (checked when the file is read):")
         lines += ["    " + _PLACEHOLDER.sub("…", r.message) for r in rules]
     if reg is GROUPS:
+        ds = cls.default_size
+        lines.append("   size: " + (f"default {list(ds) if isinstance(ds, tuple) else ds} (`size:` changes it)"
+                                     if ds is not None else
+                                     "from its params or inputs (the build asks for `size:` when they do not fix it)"))
         if cls.roles:
             lines.append("   inputs:")
             for r, d in cls.roles.items():
@@ -168,68 +173,178 @@ def plan_text(network, plan=None) -> str:
     return "\n".join(lines)
 
 
+def _dot_str(text: str) -> str:
+    """A DOT double-quoted string; ``\\n`` in ``text`` stays a line break."""
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+
+
+def _group_label(spec, name: str, g, node_of: dict) -> str:
+    lines = [name, g.type]
+    extra = []
+    if g.size is not None:
+        extra.append("size " + "×".join(str(s) for s in g.size))
+    if g.every > 1:
+        extra.append(f"every {g.every}")
+    if name in node_of:
+        extra.append(f"@{node_of[name]}")
+    if extra:
+        lines.append(", ".join(extra))
+    return "\n".join(lines)
+
+
+def link_label(l) -> str:
+    """The label of a link in ``neurosim graph``: ``[output →] role``, then the
+    type, the learning rule, the delay and the name — one line each, so that a
+    label is never wider than its longest part."""
+    lines = [(f"{l.output} → " if l.output else "") + l.role, l.type]
+    if l.learning:
+        gate = l.learning.get("gate")
+        lines.append(f"learn {l.learning['rule']}" + (f" (gate {gate})" if gate else ""))
+    if l.delay:
+        lines.append(f"delay {l.delay}")
+    if l.name:
+        lines.append(f"name {l.name}")
+    return "\n".join(lines)
+
+
+def _legend(spec) -> str:
+    """The line under the picture: what its line styles mean, for those it has."""
+    parts = ["solid: delay 0"]
+    if any(l.delay for l in spec.links):
+        parts.append("dashed: delayed (feedback)")
+    if any(l.learning for l in spec.links):
+        parts.append("thick: learned weights")
+    if any((l.learning or {}).get("gate") for l in spec.links):
+        parts.append("dotted: learning gate")
+    if spec.scales:
+        parts.append("boxes: inner scales (double border: the group that ends the loop)")
+    return f"{spec.name} — " + "; ".join(parts)
+
+
 def graph_dot(spec) -> str:
-    lines = [f'digraph "{spec.name}" {{', "  rankdir=LR; node [shape=box, style=filled];"]
+    """The network as Graphviz DOT: one node per group (coloured by family),
+    one cluster per inner scale, one edge per link (``id="links[N]"``, labelled
+    by :func:`link_label`) and one dotted edge per learning gate
+    (``id="links[N].gate"``)."""
+    node_of = {g: n for n, gs in (spec.placement or {}).items() for g in gs}
+    lines = [f"digraph {_dot_str(spec.name)} {{",
+             # LR: a network reads as a pipeline from its sources; the labels are
+             # placed by dot itself (never over a node), and `newrank` lets the
+             # scale clusters take part in the ranking of the groups around them.
+             "  rankdir=LR; newrank=true; nodesep=0.25; ranksep=0.45; pad=0.2;",
+             '  fontname="Helvetica"; fontsize=11; labelloc=b;',
+             "  label=" + _dot_str(_legend(spec)) + ";",
+             '  node [shape=box, style="rounded,filled", fontname="Helvetica", fontsize=10, margin="0.12,0.06"];',
+             '  edge [fontname="Helvetica", fontsize=8, arrowsize=0.7];']
+
+    enders = {sc.until[0] for sc in spec.scales.values() if sc.until}
+
+    def node_line(name, g, pad):
+        colour = FAMILY_COLOURS.get(g.type.split(".")[0], "#ffffff")
+        ends = ", peripheries=2" if name in enders else ""   # the group whose output ends its scale's loop
+        return (f'{pad}"{name}" [label={_dot_str(_group_label(spec, name, g, node_of))}, '
+                f'fillcolor="{colour}"{ends}];')
+
     for name, g in spec.groups.items():
-        fam = g.type.split(".")[0]
-        colour = FAMILY_COLOURS.get(fam, "#ffffff")
-        scale = f"\\n[{g.scale}]" if g.scale else ""
-        lines.append(f'  "{name}" [label="{name}\\n{g.type}{scale}", fillcolor="{colour}"];')
-    for l in spec.links:
-        style = ", style=dashed" if l.delay else ""
-        out = f"{l.output} → " if l.output else ""
-        lines.append(f'  "{l.source}" -> "{l.target}" [label="{out}{l.role}\\n{l.type}"{style}];')
+        if not g.scale:
+            lines.append(node_line(name, g, "  "))
+    for sname, sc in spec.scales.items():
+        until = f" or until {'.'.join(x for x in sc.until if x)}" if sc.until else ""
+        lines.append(f'  subgraph "cluster_{sname}" {{')
+        lines.append("    label=" + _dot_str(f"scale {sname}: repeat {sc.repeat}{until}")
+                     + '; labelloc=t; labeljust=l; style="rounded,dashed"; color="#555555"; fontsize=10;')
+        for name, g in spec.groups.items():
+            if g.scale == sname:
+                lines.append(node_line(name, g, "    "))
+        lines.append("  }")
+    loops: dict[str, int] = {}
+    for i, l in enumerate(spec.links):
+        attrs = [f'id="links[{i}]"', f"label={_dot_str(link_label(l))}"]
+        if l.source == l.target:
+            # dot stacks a node's self-loops on one side with their labels over
+            # each other: the first goes over the top, the second under the bottom.
+            k = loops[l.source] = loops.get(l.source, -1) + 1
+            if k < 2:
+                side = "ns"[k]
+                attrs += [f"tailport={side}", f"headport={side}"]
+        if l.delay:
+            # A delayed link reads an earlier step (feedback): dashed. It stays in
+            # the ranking, where dot reverses it to break the cycle, so it runs back
+            # along the picture; without the ranking it was routed through the boxes.
+            attrs += ["style=dashed"]
+        if l.learning:
+            attrs.append("penwidth=1.8")
+        lines.append(f'  "{l.source}" -> "{l.target}" [{", ".join(attrs)}];')
+        gate = (l.learning or {}).get("gate")
+        if gate:
+            gsrc, _, gout = gate.partition(".")
+            glabel = (f"{gout} → " if gout else "") + f"gate of links[{i}]\n{l.learning['rule']}"
+            lines.append(f'  "{gsrc}" -> "{l.target}" [id="links[{i}].gate", label={_dot_str(glabel)}, '
+                         'style=dotted, color="#b03060", fontcolor="#b03060", constraint=false];')
     lines.append("}")
     return "\n".join(lines) + "\n"
 
 
-def draw_graph(spec, path: Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import networkx as nx
-    from matplotlib.patches import Patch
+def render_dot(text: str, path: Path) -> None:
+    """Lay out and draw DOT text with Graphviz ``dot``: through pygraphviz (the
+    ``plot`` extra, whose wheel ships Graphviz) or else a ``dot`` on PATH."""
+    import shutil
+    import subprocess
+    fmt = path.suffix.lower().lstrip(".")
+    try:
+        import pygraphviz
+    except ImportError:
+        pygraphviz = None
+    if pygraphviz is not None:
+        graph = pygraphviz.AGraph(string=text)
+        with _quiet_fontconfig():
+            graph.draw(str(path), format=fmt, prog="dot")
+        return
+    dot = shutil.which("dot")
+    if dot is None:
+        raise BuildError(f"-o {path}: drawing needs Graphviz: pip install 'neurosim[plot]' (pygraphviz) "
+                         f"or install the graphviz package; -o {path.with_suffix('.dot')} writes the DOT text")
+    res = subprocess.run([dot, f"-T{fmt}", "-o", str(path)], input=text, text=True, capture_output=True)
+    if res.returncode != 0:
+        raise BuildError(f"-o {path}: dot failed: {res.stderr.strip()}")
 
-    g = nx.MultiDiGraph()
-    for name in spec.groups:
-        g.add_node(name)
-    for l in spec.links:
-        g.add_edge(l.source, l.target, label=f"{l.role}/{l.type}" + (f" d{l.delay}" if l.delay else ""),
-                   delay=l.delay)
-    dag = spec.delay0_graph()
-    for layer, gen in enumerate(nx.topological_generations(dag)):
-        for n in gen:
-            g.nodes[n]["layer"] = layer
-    pos = nx.multipartite_layout(g, subset_key="layer")
-    fams = [spec.groups[n].type.split(".")[0] for n in g.nodes]
-    colours = [FAMILY_COLOURS.get(f, "#ffffff") for f in fams]
-    width = max(6, 2.2 * (max(nx.get_node_attributes(g, "layer").values(), default=0) + 1))
-    fig, ax = plt.subplots(figsize=(width, max(4, 0.9 * len(spec.groups))))
-    nx.draw_networkx_nodes(g, pos, node_color=colours, node_size=2600, node_shape="s", edgecolors="k", ax=ax)
-    nx.draw_networkx_labels(g, pos, labels={n: f"{n}\n{spec.groups[n].type}" for n in g.nodes},
-                            font_size=7, ax=ax)
-    solid = [(u, v) for u, v, d in g.edges(data=True) if not d["delay"]]
-    dashed = [(u, v) for u, v, d in g.edges(data=True) if d["delay"]]
-    nx.draw_networkx_edges(g, pos, edgelist=solid, arrows=True, node_size=2600, ax=ax)
-    nx.draw_networkx_edges(g, pos, edgelist=dashed, style="dashed", arrows=True, node_size=2600,
-                           connectionstyle="arc3,rad=0.3", ax=ax)
-    labels = {(u, v): d["label"] for u, v, d in g.edges(data=True)}
-    nx.draw_networkx_edge_labels(g, pos, edge_labels=labels, font_size=6, ax=ax)
-    ax.legend(handles=[Patch(color=FAMILY_COLOURS.get(f, "#fff"), label=f) for f in sorted(set(fams))],
-              loc="lower right", fontsize=7)
-    ax.set_title(f"{spec.name} — solid: delay 0, dashed: delayed (feedback)")
-    ax.axis("off")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+
+class _quiet_fontconfig:
+    """Hide the bundled fontconfig's complaint about the system's newer font
+    configuration (``Fontconfig warning: ... unknown element "reset-dirs"``),
+    which says nothing about the picture, and keep Graphviz's own messages: the
+    C libraries write to file descriptor 2, so it is redirected around the call."""
+
+    def __enter__(self):
+        import os
+        import tempfile
+        sys.stderr.flush()
+        self._tmp = tempfile.TemporaryFile(mode="w+b")
+        self._saved = os.dup(2)
+        os.dup2(self._tmp.fileno(), 2)
+        return self
+
+    def __exit__(self, *exc):
+        import os
+        os.dup2(self._saved, 2)
+        os.close(self._saved)
+        self._tmp.seek(0)
+        text = self._tmp.read().decode(errors="replace")
+        self._tmp.close()
+        for line in text.splitlines():
+            if line.strip() and not line.startswith("Fontconfig warning"):
+                print(line, file=sys.stderr)
+        return False
 
 
 def write_graph(spec, out: str) -> None:
     path = Path(out)
     suffix = path.suffix.lower()
+    if suffix in (".dot", ".png", ".svg", ".pdf") and not path.parent.is_dir():
+        raise SpecError(f"-o {out}: folder {path.parent} does not exist")
     if suffix == ".dot":
         path.write_text(graph_dot(spec))
     elif suffix in (".png", ".svg", ".pdf"):
-        draw_graph(spec, path)
+        render_dot(graph_dot(spec), path)
     else:
         raise SpecError(f"-o {out}: expected a .png, .svg, .pdf or .dot file name")

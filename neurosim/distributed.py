@@ -337,10 +337,17 @@ class _NodeRunner:
             stream.append(np.int64(self.source_step.get(key, -1)))
 
     def wait_consumers(self, step):
-        """Backpressure: do not run more than ``window`` steps ahead of a consumer."""
-        if not self.consumers or self.mode != "sync":
+        """Backpressure: do not run more than ``window`` steps ahead of a consumer
+        (sync); in both modes, stop when a consumer died or failed, or all ended."""
+        if not self.consumers:
             return
         f = self.fabric
+        if self.mode != "sync":   # async: no waiting, but a consumer that died or failed stops this node too
+            for c in self.consumers:
+                f.check_peer(c, step)
+            if all(c in f.ended for c in self.consumers):
+                raise EndOfData
+            return
         limit = step - self.window
         # the peers start where this node starts (a resumed run: at the checkpoint's
         # step), and have not reported yet: the first window needs no wait
@@ -392,6 +399,70 @@ class _Control(Observer):
         self.control.serve()
         if self.control.stop_requested:
             loop.request_stop("stopped by request")
+
+
+class _Cuts(Observer):
+    """Synchronous runs of several nodes: a stop or a save asked of one node (by
+    ``ctl``, or a signal) happens on every node before the same step, so that the
+    saved states are one consistent cut and the recordings end together.
+
+    The asking node proposes step ``S = now + 3 × nodes × window + 1`` and tells
+    the others on its progress key, before any of its later messages. Nodes stay
+    within ``K = (nodes − 1) × 1.5 window`` steps of each other (a consumer waits
+    for its producers' data; a producer runs at most ``window`` steps ahead of its
+    consumers' progress, reported every ``window / 2``), so no node is at ``S``
+    yet, and since ``S − now > 2K`` any node that proposes too before it has heard
+    of this proposal does so early enough that its proposal reaches every node
+    before ``S``. Each node takes the latest step proposed (a node that has heard
+    of a pending proposal does not make another). A second signal stops this
+    node at once."""
+
+    def __init__(self, runner, control, save_dir, local):
+        self.runner, self.control, self.save_dir, self.local = runner, control, save_dir, local
+        self.fabric = runner.fabric
+        self.signals = 0
+        self.done: dict[str, int] = {}      # action → the step it was last done at
+        self.loop = None
+        control.cut = self.propose
+
+    def start(self, loop):
+        self.loop = loop
+
+    def on_signal(self, signum):
+        self.signals += 1
+        if self.signals > 1:               # (a second Ctrl-C: do not wait for the others)
+            self.runner.net.request_stop("signal")
+
+    def propose(self, action: str, reason: str) -> int:
+        net = self.runner.net
+        step = net.step_count + 3 * (len(self.fabric.peers) + 1) * self.runner.window + 1
+        pending = self.fabric.cuts.get(action)
+        if pending is not None and pending[0] >= net.step_count:
+            return pending[0]              # one is already on its way
+        self.fabric.propose_cut(action, step, reason, done=net.step_count)
+        return self.fabric.cuts[action][0]
+
+    def before_step(self, loop, step):
+        if self.signals == 1 and "stop" not in self.fabric.cuts:
+            self.propose("stop", "signal")
+        for action, (at, reason) in list(self.fabric.cuts.items()):
+            if self.done.get(action) == at:
+                continue
+            if step > at:
+                raise TransportError(f"node '{self.runner.node}' was at step {step} when the others agreed to "
+                                     f"{action} before step {at} (a proposal came too late)")
+            if action == "stop":      # the loop stops there (and prefetches nothing past it)
+                loop.stop_before(at, reason)
+                self.done[action] = at
+                continue
+            loop.clear_before(at)
+            if step == at:
+                self.done[action] = at
+                if self.save_dir is not None:
+                    checkpoint.save(self.runner.net, self.save_dir, only=self.local)
+                else:
+                    log.warning("node '%s': the run saved its state at step %d, but this node has no "
+                                "--save-state folder: its part is not saved", self.runner.node, at)
 
 
 class _Backpressure(Observer):
@@ -463,15 +534,20 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
                 except SpecError as e:   # tell the peers why before leaving (they may not have asked yet)
                     fabric.report(net.step_count, end="error", error=str(e), node=opts.node)
                     raise
-                obs = [_Control(control), _Backpressure(runner), _Report(fabric, max(1, opts.window // 2)),
-                       *observers]
+                obs = [_Control(control)]
+                handle_signals = True
+                if peers and opts.mode == "sync":
+                    cuts = _Cuts(runner, control, save_state, local)
+                    obs.append(cuts)
+                    handle_signals = cuts.on_signal
+                obs += [_Backpressure(runner), _Report(fabric, max(1, opts.window // 2)), *observers]
                 items = net.record_items(only=local)
                 recording = Recording(out_dir, items) if out_dir is not None and items else None
                 if recording is not None:
                     obs.append(recording)
                 if progress:
                     obs.append(Progress(desc=opts.node))
-                outcome = RunLoop(net, steps, obs, handle_signals=True).run()
+                outcome = RunLoop(net, steps, obs, handle_signals=handle_signals).run()
                 error = outcome.error
                 result.update(steps=outcome.steps, stopped=outcome.stopped, error=str(error) if error else None)
                 fabric.report(net.step_count, end=result["stopped"], error=result["error"], node=opts.node)
@@ -589,11 +665,13 @@ def launch(network_file: Path, spec: NetworkSpec, *, steps: int | None, out_dir:
     """Start one OS process per node on this machine, wait for all, gather their
     results in ``out_dir``.
 
-    The nodes meet on loopback only (a full mesh of explicit endpoints) and
+    The nodes meet on loopback only (a full mesh of explicit endpoints, each
+    node connecting to those started before it) and
     authenticate with credentials made for this run alone (:mod:`neurosim.auth`;
     the operator's and viewer's ``--auth`` files are in ``out_dir/auth-RUN`` while
     it runs, and deleted after). ``on_start(info)`` is told the run id, the
-    endpoints and those files once the nodes are started. ``SIGTERM`` or Ctrl-C
+    endpoints and those files once the nodes are started (and
+    ``out_dir/launch.json`` holds them). ``SIGTERM`` or Ctrl-C
     stops every node at one common step (and saves their state when asked).
     ``authenticate=False`` (for measuring what authentication costs) starts the
     nodes on loopback without credentials."""
@@ -605,8 +683,8 @@ def launch(network_file: Path, spec: NetworkSpec, *, steps: int | None, out_dir:
             steps = net.default_steps()
         if steps is None:
             raise SpecError(f"{spec.source}: the network has no finite source: give --steps N")
-    elif steps < 0:
-        raise SpecError(f"--steps {steps}: expected a number of steps ≥ 0")
+    elif steps < 1:
+        raise SpecError(f"--steps {steps}: expected a number of steps ≥ 1")
     nodes = list(spec.placement)
     ports = free_ports(len(nodes))
     run_id = f"r{secrets.token_hex(6)}"
@@ -621,9 +699,11 @@ def launch(network_file: Path, spec: NetworkSpec, *, steps: int | None, out_dir:
             cmd = [sys.executable, "-m", "neurosim.cli", "node", str(network_file), "--node", node,
                    "--run", run_id, "--listen", endpoints[node], "--mode", mode,
                    *(["--auth", str(creds[node])] if creds else []), "--timeout", str(timeout), "--seed", str(seed), "--out", str(out_dir), "--no-progress"]
-            for other in nodes:
-                if other != node:  # a full mesh of explicit endpoints
-                    cmd += ["--connect", endpoints[other]]
+            # a full mesh in which each pair has one opener (the later node): two
+            # authenticated links opened at once between a pair can leave it with
+            # no working route (a subscription lost with the link that lost the race)
+            for other in nodes[:nodes.index(node)]:
+                cmd += ["--connect", endpoints[other]]
             if steps is not None:
                 cmd += ["--steps", str(steps)]
             if save_state is not None:
@@ -636,9 +716,12 @@ def launch(network_file: Path, spec: NetworkSpec, *, steps: int | None, out_dir:
             log_path = out_dir / f"node-{node}.log"
             procs[node] = (subprocess.Popen(cmd, stdout=open(log_path, "w"), stderr=subprocess.STDOUT,
                                             start_new_session=True), log_path)
+        info = {"run_id": run_id, "endpoints": endpoints, "operator": creds.get("operator"),
+                "viewer": creds.get("viewer")}
+        # how to reach the run while it runs (ctl, watch); no secret in it
+        (out_dir / "launch.json").write_text(json.dumps(info, indent=1, default=str))
         if on_start is not None:
-            on_start({"run_id": run_id, "endpoints": endpoints, "operator": creds.get("operator"),
-                      "viewer": creds.get("viewer")})
+            on_start(info)
         _wait_nodes(procs, codes, timeout)
     finally:
         for node, (p, _log) in procs.items():   # (an error in this process: no node outlives it)

@@ -130,16 +130,34 @@ class RunLoop:
             raise BuildError(f"--steps {steps}: expected a number of steps ≥ 0")
         self.steps = int(steps)
         self.observers = list(observers)
+        # True: SIGINT/SIGTERM stop the run after the current step; a callable is
+        # called instead (a distributed node agrees with its peers on the step)
         self.handle_signals = handle_signals
         self.stop_reason: str | None = None
+        self._stop_at: tuple[int, str] | None = None
+        self._clear_at: set[int] = set()
 
     def request_stop(self, reason: str = "stopped by request") -> None:
         """Stop after the step being computed (the first request's reason is kept)."""
         if self.stop_reason is None:
             self.stop_reason = reason
 
+    def stop_before(self, step: int, reason: str) -> None:
+        """Stop before step ``step`` (a planned stop: nothing is prefetched past it;
+        a later plan replaces it)."""
+        self._stop_at = (step, reason)
+        self.clear_before(step)
+
+    def clear_before(self, step: int) -> None:
+        """Nothing may be in flight at the barrier before step ``step`` (a planned
+        save there: the prefetched sources do not run ahead into it)."""
+        self._clear_at.add(step)
+
     def _on_signal(self, signum, frame):
-        self.net.request_stop("signal")
+        if callable(self.handle_signals):
+            self.handle_signals(signum)
+        else:
+            self.net.request_stop("signal")
 
     def run(self) -> Outcome:
         net = self.net
@@ -162,6 +180,8 @@ class RunLoop:
                     self.request_stop(net.stop_requested)
                 for ob in self.observers:
                     ob.before_step(self, net.step_count)
+                if self._stop_at is not None and net.step_count >= self._stop_at[0]:
+                    self.request_stop(self._stop_at[1])
                 # a step whose sources are already computing is finished, not dropped
                 if self.stop_reason is not None and (pf is None or pf.inflight is None):
                     stopped = self.stop_reason
@@ -169,7 +189,7 @@ class RunLoop:
                 self._measure(net)
                 try:
                     net.step(_ahead=pf is not None and i + 1 < self.steps and self.stop_reason is None
-                             and not net.stop_requested)
+                             and not net.stop_requested and net.step_count + 1 not in self._clear_at)
                 except EndOfData:
                     stopped = "end of data"
                     break

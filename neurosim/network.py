@@ -49,6 +49,12 @@ class Network:
 
     def __init__(self, spec: NetworkSpec, *, seed: int = 0, threads: int = 1,
                  check_finite: bool = True, min_parallel_us: float = 150.0, prefetch: bool = False):
+        # refused before anything is built (numpy's own errors name neither option)
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise BuildError(f"--seed {seed}: expected an integer ≥ 0 (the root of every group's random "
+                             f"generator)")
+        if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+            raise BuildError(f"--threads {threads}: expected an integer ≥ 1 (1: no worker thread)")
         self.spec = spec
         self.seed = int(seed)
         self.check_finite = check_finite
@@ -116,6 +122,9 @@ class Network:
                                                port.dtype if port else None, l.type))
             try:
                 out = g.setup(infos)
+            except MemoryError as e:
+                raise self._too_big(e, f"setting up groups.{name}", [name, *(l.source for l in spec.links
+                                                                          if l.target == name)]) from None
             except NeurosimError as e:
                 raise type(e)(f"{gs.mark} groups.{name} ({gs.type}): {_without_own_name(str(e), name, gs.type)}") from None
             except Exception as e:
@@ -136,8 +145,11 @@ class Network:
                                  f"gave {list(gs.size)}, the group's shape is {list(g.shape)} (derived "
                                  f"from its params and inputs; remove `size:` or see `neurosim list {gs.type}`)")
             ports[name] = out
-            g.out = {k: np.zeros(v.shape, v.dtype) for k, v in out.items()}
             self.groups[name] = g
+            try:
+                g.out = {k: np.zeros(v.shape, v.dtype) for k, v in out.items()}
+            except (MemoryError, ValueError) as e:   # (ValueError: larger than any array can be)
+                raise self._too_big(e, f"the outputs of groups.{name}", [name]) from None
         # Links, in YAML order, bound to their target's roles.
         bound: dict[str, dict[str, list[InputLink]]] = {n: {r: [] for r in GROUPS.get(spec.groups[n].type).roles}
                                                         for n in spec.groups}
@@ -154,6 +166,9 @@ class Network:
             try:
                 topo = topo_cls(ParamValues(l.params, topo_cls.params), port.shape, tgt.shape,
                                 l.weights, group_rng(self.seed, f"link:{i}:{label}"), label, base_dir)
+            except MemoryError as e:
+                raise self._too_big(e, f"the weights of links[{i}] ({label}, {l.type})",
+                                    [l.target, l.source]) from None
             except NeurosimError as e:
                 raise BuildError(f"{l.mark} links[{i}]: {e}") from None
             link = InputLink(l, i, src, port_name, tgt, topo, src.out[port_name])
@@ -178,6 +193,8 @@ class Network:
         for name, g in self.groups.items():
             try:
                 g.init()
+            except MemoryError as e:
+                raise self._too_big(e, f"initialising groups.{name}", [name]) from None
             except NeurosimError as e:
                 raise type(e)(f"groups.{name} ({g.type_name}): {e}") from None
             except Exception as e:
@@ -189,23 +206,38 @@ class Network:
         # Record targets resolved here, so `neurosim check` catches a bad output name.
         self.record_targets = [self._record_target(r, ports) for r in spec.record]
 
+    def _too_big(self, e: BaseException, what: str, candidates: list[str]) -> BuildError:
+        """Memory ran out while building ``what``: blame the largest of the groups
+        involved (the one whose size asks for it, usually a huge ``size:``), with
+        its file:line, rather than the group that happened to allocate."""
+        def neurons(n):
+            g = self.groups.get(n)
+            shape = g.shape if g is not None and g.shape is not None else self.spec.groups[n].size
+            return int(np.prod(shape, dtype=np.float64)) if shape else 0
+        name = max(candidates, key=neurons)
+        gs = self.spec.groups[name]
+        size = f"{neurons(name):,} neurons" + (f" (size: {list(gs.size)})" if gs.size else "")
+        return BuildError(f"{gs.mark} groups.{name}: {size} is more than this machine's memory holds "
+                          f"({what}: {e}); give it a smaller size")
+
     def _record_target(self, r, ports) -> tuple[str, str, str, int]:
         """(key, owning group, what, every) of a record entry; ``what`` is the
         output's name, ``state:NAME`` or ``weights:INDEX``."""
         if r.kind == "weights":
             link = self.links[r.link]
             if link.topology.w is None:
-                raise BuildError(f"{r.mark} record: {r.key}: link {link.label} ({link.topology.type_name}) "
+                raise BuildError(f"{_record_place(r)}: link {link.label} ({link.topology.type_name}) "
                                  f"has no weights")
             return r.key, link.target.name, f"weights:{r.link}", r.every
         g = self.groups[r.group]
         if r.kind == "state":
             if r.output in type(g).growing:
-                raise BuildError(f"{r.mark} record: {r.key}: this state array grows as the run goes (its "
+                raise BuildError(f"{_record_place(r)}: this state array grows as the run goes (its "
                                  f"used part changes size), so it cannot be one recording of fixed shape; "
                                  f"save it with --save-state")
             return r.key, g.name, f"state:{r.output}", r.every
-        out = _resolve_port_name(r, ports[r.group], type(g), r.output, what="record")
+        out = _resolve_port_name(r, ports[r.group], type(g), r.output,
+                                 what="record" if r.mark is not None else f"--record {r.key}")
         return f"{r.group}.{out}", g.name, out, r.every
 
     def record_items(self, only: set[str] | None = None) -> list[tuple[str, object, int]]:
@@ -246,11 +278,21 @@ class Network:
     # ------------------------------------------------------------------- run
     def step(self, *, _ahead: bool = False) -> None:
         """Compute one outer step (raises EndOfData when a source is exhausted)."""
-        if self.prefetcher is not None:
-            self.prefetcher.begin(self.step_count, ahead=_ahead)
-        self.scheduler.run_step(self.step_count, self.check_finite)
+        if self.check_finite:
+            # every output is checked after its step and a NaN/inf stops the run naming
+            # the group: numpy's overflow/invalid warnings would only print before it
+            # (worker threads take this thread's setting with their jobs)
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                self._step(_ahead)
+        else:
+            self._step(_ahead)
         self.step_count += 1
         self.steps_taken += 1
+
+    def _step(self, ahead: bool) -> None:
+        if self.prefetcher is not None:
+            self.prefetcher.begin(self.step_count, ahead=ahead)
+        self.scheduler.run_step(self.step_count, self.check_finite)
 
     def default_steps(self) -> int | None:
         lengths = [g.length() for g in self.groups.values()]
@@ -449,19 +491,25 @@ def _setup_order(spec: NetworkSpec) -> list[str]:
     return list(nx.lexicographical_topological_sort(g, key=pos.get))
 
 
+def _record_place(r) -> str:
+    """Where a record entry was asked for: its file:line, or the --record option."""
+    return f"{r.mark} record: {r.key}" if r.mark is not None else f"--record {r.key}"
+
+
 def _resolve_port_name(l, ports: dict[str, Port], cls, output: str | None = "__link__",
                        what: str = "links") -> str:
     out = l.output if output == "__link__" else output
+    where = f"{l.mark} {what}" if l.mark is not None else what
     if out is None:
         if cls.main_output in ports:
             return cls.main_output
         if len(ports) == 1:
             return next(iter(ports))
-        raise SpecError(f"{l.mark} {what}: group '{getattr(l, 'source', getattr(l, 'group', '?'))}' has "
+        raise SpecError(f"{where}: group '{getattr(l, 'source', getattr(l, 'group', '?'))}' has "
                         f"several outputs ({', '.join(ports)}); name one as group.output")
     if out not in ports:
         gname = getattr(l, "source", None) or getattr(l, "group", "?")
-        raise SpecError(f"{l.mark} {what}: group '{gname}' has no output '{out}'"
+        raise SpecError(f"{where}: group '{gname}' has no output '{out}'"
                         f"{did_you_mean(out, ports)} (outputs: {', '.join(ports)})")
     return out
 

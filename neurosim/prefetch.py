@@ -147,11 +147,13 @@ class Prefetcher:
 
     def _work(self) -> None:
         while True:
-            step = self._jobs.get()
-            if step is None:
+            job = self._jobs.get()
+            if job is None:
                 return
+            step, errstate = job
             try:
-                self._run(self.stage, step)
+                with np.errstate(**errstate):   # numpy's warnings as the main thread has them
+                    self._run(self.stage, step)
                 self._done.put(None)
             except BaseException as e:  # raised on the main thread, at that step
                 self._done.put(e)
@@ -187,7 +189,7 @@ class Prefetcher:
         self._publish(staged)
         if ahead and self.stage:
             self.inflight = step + 1
-            self._jobs.put(step + 1)
+            self._jobs.put((step + 1, np.geterr()))
         if measuring:
             for i, task in enumerate(self.on_main):
                 t = time.perf_counter()

@@ -23,6 +23,7 @@ import queue
 import threading
 
 import networkx as nx
+import numpy as np
 
 from .errors import SpecError
 from .plan import Block, GroupTask, Plan, ScaleTask, Task, with_threads
@@ -211,22 +212,24 @@ class _WorkerPool:
             job = q.get()
             if job is None:
                 return
-            tasks, step, tick, check = job
+            tasks, step, tick, check, errstate = job
             err = None
-            for task in tasks:
-                try:
-                    task.run(step, tick, check)
-                except BaseException as e:  # reported on the main thread
-                    err = e
-                    break
+            with np.errstate(**errstate):   # numpy's warnings as the main thread has them
+                for task in tasks:
+                    try:
+                        task.run(step, tick, check)
+                    except BaseException as e:  # reported on the main thread
+                        err = e
+                        break
             self.done.put(err)
 
     def run(self, gen, step, tick, check):
         shares = _balance(gen, len(self.queues) + 1)
         sent = 0
+        errstate = np.geterr()
         for q, share in zip(self.queues, shares[1:]):
             if share:
-                q.put((share, step, tick, check))
+                q.put((share, step, tick, check, errstate))
                 sent += 1
         errors = []
         for task in shares[0]:

@@ -50,6 +50,11 @@ def run(spec: NetworkSpec, *, steps: int | None, seed: int = 0, out_dir: Path | 
     if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
         raise BuildError(f"--out {out_dir}: this is a file; the run needs a folder for its recordings "
                          f"and manifest")
+    if out_dir is not None:   # a folder to be made under a file: mkdir would fail after the run
+        blocking = next((p for p in out_dir.parents if p.exists() and not p.is_dir()), None)
+        if blocking is not None:
+            raise BuildError(f"--out {out_dir}: {blocking} is a file, so the run folder cannot be made "
+                             f"under it")
     t_start = time.perf_counter()
     net = build(spec, seed=seed, threads=threads, check_finite=check_finite, prefetch=prefetch)
     try:

@@ -32,6 +32,7 @@ WEIGHT_INITS = {
     "normal": {"mean": 0.0, "std": 1.0},
 }
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_NAME_RULE = "that starts with a letter (or _) and holds only letters, digits and _"
 _REF = re.compile(r"\$\{([^}]*)\}")
 
 
@@ -170,6 +171,9 @@ def _load_with_includes(path: Path, chain: list[Path]) -> YDict:
         cycle = " → ".join(_display(p) for p in chain + [real])
         raise SpecError(f"{_display(chain[-1])}: include loop: {cycle}")
     doc = load_yaml(path, display=_display(path))
+    if isinstance(doc, dict) and not doc and not chain:
+        raise SpecError(f"{doc.mark}: the file is empty (a network file holds at least groups:, "
+                        f"e.g. examples/tour.yaml)")
     if not isinstance(doc, dict):
         raise SpecError(f"{doc.mark}: a network file must be a mapping "
                         f"(network:, groups:, links:, ...), got a {type(doc).__name__}")
@@ -301,12 +305,16 @@ def _override_step(node, parts: list[str], i: int, dotted: str):
 class _Ctx:
     """Where we are while validating: the error prefix ``file:line path``."""
 
-    def __init__(self, container, key, path: str):
+    def __init__(self, container, key, path: str, parent: "_Ctx | None" = None):
         self.container, self.key, self.path = container, key, path
+        self.parent = parent
 
     def mark(self):
         c = self.container
-        return c.mark_of(self.key) if isinstance(c, (YDict, YList)) else None
+        m = c.mark_of(self.key) if isinstance(c, (YDict, YList)) else None
+        # a shorthand expanded here (`learning: one_shot` → {rule: one_shot}) has no
+        # marks of its own: it was written where its parent was
+        return m if m is not None or self.parent is None else self.parent.mark()
 
     def prefix(self) -> str:
         m = self.mark()
@@ -320,14 +328,17 @@ class _Ctx:
         return lambda k: (self.child(node, k) if k is not None else self).prefix()
 
     def child(self, container, key, name=None) -> "_Ctx":
-        return _Ctx(container, key, f"{self.path}.{name if name is not None else key}")
+        return _Ctx(container, key, f"{self.path}.{name if name is not None else key}", self)
 
 
 def _validate(doc: YDict, path: Path, net_overrides: dict, record_override) -> NetworkSpec:
     root = _Ctx(doc, None, "")
     name = doc.get("network", path.stem)
     if not isinstance(name, str) or not _NAME.match(name):
-        raise _Ctx(doc, "network", "network").err(f"expected a name (letters, digits, _), got {name!r}")
+        if "network" not in doc:   # the name was taken from the file's name: say so
+            raise SpecError(f"{doc.mark} network: no `network:` name, and the file name {name!r} is not "
+                            f"one (a name {_NAME_RULE}); add `network: NAME`")
+        raise _Ctx(doc, "network", "network").err(f"expected a name {_NAME_RULE}, got {name!r}")
     text = doc.get("doc", "")
     if not isinstance(text, str):
         raise _Ctx(doc, "doc", "doc").err(f"expected a string, got {text!r}")
@@ -455,7 +466,7 @@ def _validate_groups(doc: YDict, scales) -> dict[str, GroupSpec]:
     for name, body in node.items():
         gctx = ctx.child(node, name)
         if not isinstance(name, str) or not _NAME.match(name):
-            raise gctx.err("a group name must be an identifier (letters, digits, _)")
+            raise gctx.err(f"expected a group name {_NAME_RULE}, got {name!r}")
         body = _mapping(body, gctx, "a mapping {type: ..., params: ...}")
         _check_keys(body, GROUP_KEYS, gctx, "a group")
         if "type" not in body:
@@ -463,7 +474,7 @@ def _validate_groups(doc: YDict, scales) -> dict[str, GroupSpec]:
         tctx = gctx.child(body, "type")
         if not isinstance(body["type"], str):
             raise tctx.err(f"expected a group type name, got {body['type']!r}")
-        cls = GROUPS.get(body["type"], where=f"{tctx.mark()} {tctx.path}")
+        cls = GROUPS.get(body["type"], where=tctx.prefix())
         size = body.get("size")
         if size is not None:
             sctx = gctx.child(body, "size")
@@ -525,7 +536,7 @@ def _validate_links(doc: YDict, groups) -> list[LinkSpec]:
         tctx = lctx.child(body, "type")
         if not isinstance(ltype, str):
             raise tctx.err(f"expected a link type name, got {ltype!r}")
-        topo = TOPOLOGIES.get(ltype, where=f"{tctx.mark()} {tctx.path}")
+        topo = TOPOLOGIES.get(ltype, where=tctx.prefix())
         allowed = LINK_KEYS + tuple(topo.params)
         _check_keys(body, allowed, lctx, f"a link of type {topo.type_name}")
         tparams = {k: body[k] for k in topo.params if k in body}
@@ -620,7 +631,7 @@ def _validate_learning(l, ctx: _Ctx, topo, groups) -> dict | None:
     rctx = ctx.child(l, "rule")
     if not isinstance(l["rule"], str):
         raise rctx.err(f"expected a learning rule name, got {l['rule']!r}")
-    rule = RULES.get(l["rule"], where=f"{rctx.mark()} {rctx.path}")
+    rule = RULES.get(l["rule"], where=rctx.prefix())
     if not topo.learnable:
         raise ctx.err(f"links of type '{topo.type_name}' have no weights to learn")
     allowed = ("rule", "gate") + tuple(rule.params)

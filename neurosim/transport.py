@@ -33,6 +33,7 @@ _DTYPES = [np.dtype(t) for t in ("float32", "float64", "int8", "int16", "int32",
                                  "uint8", "uint16", "uint32", "uint64", "bool")]
 _CODE = {d: i for i, d in enumerate(_DTYPES)}
 MAX_NDIM = 8
+CUT_ACTIONS = ("stop", "save")
 WAKE_S = 0.05                            # a blocked wait checks its deadline and peers this often
 # Messages a remote output's ring holds before it drops the oldest. A synchronous
 # run keeps at most its backpressure window (16) in flight; the rest is room for a
@@ -235,6 +236,9 @@ class Fabric:
         self.gone: dict[str, str] = {}
         self.progress: dict[str, int] = {p: -1 for p in peers}
         self.ended: dict[str, dict] = {}
+        # coordinated cuts: {action: (step, reason)}, the latest proposal of any node
+        # (see distributed._Cuts); each action's step only grows
+        self.cuts: dict[str, tuple[int, str]] = {}
         self.cond = threading.Condition()
         self._decls = []
         self.publishers: dict[str, object] = {}
@@ -320,9 +324,15 @@ class Fabric:
         except (ValueError, KeyError, TypeError):
             log.warning("dropped a malformed progress message from %s", peer)
             return
+        cut = msg.get("cut")
+        if cut is not None and not (isinstance(cut, int) and msg.get("action") in CUT_ACTIONS):
+            log.warning("dropped a malformed cut proposal from %s", peer)
+            return
         with self.cond:
             if peer in self.progress:
                 self.progress[peer] = max(self.progress[peer], step)
+            if cut is not None:
+                self.propose_cut(msg["action"], cut, str(msg.get("reason", ""))[:200])
             if msg.get("end"):
                 self.ended[peer] = msg
                 self._poke.set()
@@ -386,6 +396,17 @@ class Fabric:
         self.boxes.append(box)
         return box
 
+    def propose_cut(self, action: str, step: int, reason: str, done: int | None = None) -> None:
+        """Take (and, given ``done``, this node's steps done so far, tell the peers)
+        that every node does ``action`` before step ``step``; the latest step of
+        all proposals wins."""
+        with self.cond:
+            if step > self.cuts.get(action, (-1, ""))[0]:
+                self.cuts[action] = (step, reason)
+        if done is not None:   # ("step" is the progress, as in every progress message)
+            self.progress_pub.put(json.dumps({"step": done, "cut": step, "action": action, "reason": reason,
+                                              "node": self.node}).encode())
+
     def report(self, step: int, **extra) -> None:
         self.progress_pub.put(json.dumps({"step": step, **extra}).encode())
 
@@ -395,6 +416,11 @@ class Fabric:
             raise TransportError(f"node '{node}' is gone at step {step}: {self.gone[node]}")
         end = self.ended.get(node)
         if end is not None and end.get("error"):
+            if str(end["error"]).startswith(f"node '{self.node}' stopped answering"):
+                # the peer gave up on this node: the stall is here (a stopped or starved process)
+                raise TransportError(f"node '{self.node}' stalled: node '{node}' waited {end['error'].split(' after ')[-1]} "
+                                     f"for it and stopped at step {end['step']} (was this process suspended, "
+                                     f"or its machine overloaded?)")
             raise TransportError(f"node '{node}' stopped at step {end['step']}: {end['error']}")
 
     def close(self) -> None:

@@ -7,6 +7,7 @@ spec error can name ``file:line`` even after ``include`` merged several files.
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -46,8 +47,20 @@ class YList(list):
         return self.marks[i] if 0 <= i < len(self.marks) else self.mark
 
 
-class _Scalars(yaml.SafeLoader):
-    """Resolves plain scalars (int, float, bool, null) like yaml.safe_load."""
+class Loader(yaml.SafeLoader):
+    """PyYAML's safe loader, with YAML 1.2's floats: YAML 1.1 wants a dot and a
+    signed exponent, so ``1e3``, ``1.0e30`` and ``-2E+4`` would be strings, and a
+    user who writes them means numbers. A subclass, so yaml.safe_load is unchanged."""
+
+
+Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))
+
+
+class _Scalars(Loader):
+    """Resolves plain scalars (int, float, bool, null) like the loader above."""
 
 
 def _construct(node, file: str, scalars: _Scalars):
@@ -96,14 +109,24 @@ def load_yaml(path: str | Path, text: str | None = None, display: str | None = N
             text = path.read_text(encoding="utf-8")
         except FileNotFoundError:
             raise SpecError(f"{name}: file not found") from None
+        except IsADirectoryError:
+            found = sorted(p.name for p in path.iterdir() if p.suffix in (".yaml", ".yml"))
+            raise SpecError(f"{name}: this is a folder; expected a network .yaml file"
+                            + (f" (in it: {', '.join(found[:10])}{', …' if len(found) > 10 else ''})"
+                               if found else " (it holds no .yaml file)")) from None
         except (OSError, UnicodeDecodeError) as e:
             raise SpecError(f"{name}: cannot read the file ({e})") from None
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        node = yaml.compose(text, Loader=Loader)
     except yaml.MarkedYAMLError as e:
         m = e.problem_mark or e.context_mark
         line = m.line + 1 if m is not None else 1
         problem = e.problem or e.context or "invalid YAML"
+        ref = _unquoted_ref(text, line)
+        if ref is not None:   # the known pitfall: in {...} or [...], '{' opens a mapping
+            raise SpecError(f"{name}:{line}: YAML syntax error: {ref} inside a flow mapping {{...}} or list "
+                            f"[...] must be quoted: write \"{ref}\" (unquoted, YAML reads its '{{' as the "
+                            f"start of a mapping)") from None
         raise SpecError(f"{name}:{line}: YAML syntax error: {problem}") from None
     except yaml.YAMLError as e:
         raise SpecError(f"{name}: YAML syntax error: {e}") from None
@@ -112,9 +135,21 @@ def load_yaml(path: str | Path, text: str | None = None, display: str | None = N
     return _construct(node, name, _Scalars(""))
 
 
+_UNQUOTED_REF = re.compile(r"""(?<!["'])\$\{[^}]*\}""")
+
+
+def _unquoted_ref(text: str, line: int) -> str | None:
+    """The first unquoted ``${...}`` on ``line`` (1-based) of ``text``, if any."""
+    lines = text.splitlines()
+    if not 1 <= line <= len(lines):
+        return None
+    m = _UNQUOTED_REF.search(lines[line - 1].split(" #")[0])
+    return m.group(0) if m else None
+
+
 def parse_scalar(text: str):
     """A command-line value (``--set k=v``) read as a YAML scalar or flow list."""
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=Loader)
     except yaml.YAMLError:
         return text

@@ -114,17 +114,18 @@ def summarise(metrics: dict) -> dict:
 
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
-    if "--dataset" in argv:
-        i = argv.index("--dataset")
-        dataset = argv[i + 1] if i + 1 < len(argv) else ""
-        rest = argv[:i] + argv[i + 2:]
-        if dataset == "nordland":
-            import lpmp_nordland
-            return lpmp_nordland.main(rest)
-        if dataset != "synthetic":
-            raise SystemExit(f"place_fields.py: error: --dataset {dataset!r}: expected synthetic or nordland")
-        argv = rest
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    # --dataset nordland hands the other options to lpmp_nordland.py, whose options differ
+    pick = argparse.ArgumentParser(add_help=False)
+    pick.add_argument("--dataset", default="synthetic")
+    known, rest = pick.parse_known_args(argv)
+    if known.dataset == "nordland":
+        import lpmp_nordland
+        return lpmp_nordland.main(rest)
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
+    ap.add_argument("--dataset", choices=("synthetic", "nordland"), default="synthetic",
+                    help="synthetic: the place fields of Figs. 9, 11, 12 (default); nordland: place "
+                         "recognition on the Nordland frames, with the options of scripts/lpmp_nordland.py "
+                         "(--dataset nordland --help lists them)")
     ap.add_argument("--out", default=None, help="output folder (default results/place_fields/)")
     ap.add_argument("--quick", action="store_true", help="3× coarser sweeps (a short run)")
     ap.add_argument("--figs", default="9,11,12", help="which figures, e.g. 9,11")

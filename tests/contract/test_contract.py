@@ -37,7 +37,12 @@ def _snapshot(h):
     return {k: v.copy() for k, v in h.out.items()}
 
 
-@pytest.fixture(params=GROUP_TYPES)
+# The dataset readers parse real recordings in their examples (~1–2.5 s each
+# over the three contracts): left to the full suite, out of the quick selection.
+SLOW_TYPES = {"io.kitti", "io.tuc_log", "io.nordland", "io.g2o"}
+
+
+@pytest.fixture(params=[pytest.param(n, marks=pytest.mark.slow) if n in SLOW_TYPES else n for n in GROUP_TYPES])
 def group_type(request):
     return request.param
 

@@ -53,11 +53,19 @@ def resumed_equals_uninterrupted(spec, tmp_path: Path, **options) -> None:
     assert ref_meta["rng"] == got_meta["rng"] and got_meta["step"] == N + M
 
 
-@pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])
+# The quick selection (-m "not slow") resumes the networks that take under
+# half a second (engine, world, vision templates, minicolumns, grid cells);
+# the full suite resumes them all.
+QUICK = {"demo", "demo_split", "tour", "world_views", "mcn", "mcn_gcn"}
+
+
+@pytest.mark.parametrize("path", [p if p.stem in QUICK else pytest.param(p, marks=pytest.mark.slow) for p in FILES],
+                         ids=[p.stem for p in FILES])
 def test_resume_is_the_uninterrupted_run(path, tmp_path):
     resumed_equals_uninterrupted(every_output(path), tmp_path)
 
 
+@pytest.mark.slow
 def test_cli_resume_of_the_minicolumn_and_grid_cell_network(tmp_path, capsys):
     """`neurosim run networks/mcn_gcn.yaml --steps 40 --save-state S`, then
     `--load-state S --steps 40`, records what `--steps 80` records."""

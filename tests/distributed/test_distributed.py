@@ -22,6 +22,8 @@ from neurosim.distributed import free_ports, launch
 from neurosim.spec import load_spec
 from neurosim.transport import Encoder, open_session, zenoh_config
 
+pytestmark = pytest.mark.slow   # every test starts Zenoh nodes as processes (3–8 s each)
+
 ROOT = Path(__file__).resolve().parents[2]
 DEMO = ROOT / "networks" / "demo.yaml"
 STEPS = 150
@@ -133,29 +135,33 @@ class Progress:
 
 
 @pytest.mark.parametrize("mode", ["sync", "async"])
-def test_kill_9_stops_the_peer_with_a_message(tmp_path, mode):
+@pytest.mark.parametrize("victim", ["sensor", "brain"])
+def test_kill_9_stops_the_peer_with_a_message(tmp_path, mode, victim):
+    """Either node killed, in either mode: the other stops within --timeout (3 s)
+    + 2 s, non-zero, naming it, and saves its state."""
     net = split_file(tmp_path, "two")
     ports = free_ports(2)
-    run_id = f"kill{mode}{os.getpid()}"
-    sensor = _spawn(_node_cmd(net, "sensor", ports, 0, run_id, "--steps", "100000000", "--mode", mode))
-    brain = _spawn(_node_cmd(net, "brain", ports, 1, run_id, "--steps", "100000000", "--mode", mode,
-                             "--save-state", str(tmp_path / "brain_state")))
+    run_id = f"kill{mode}{victim}{os.getpid()}"
+    nodes = {n: _spawn(_node_cmd(net, n, ports, i, run_id, "--steps", "100000000", "--mode", mode,
+                                 "--save-state", str(tmp_path / f"{n}_state")))
+             for i, n in enumerate(("sensor", "brain"))}
+    other = "brain" if victim == "sensor" else "sensor"
     prog = Progress(ports, f"neurosim/demo_two/{run_id}")
     try:
-        prog.wait_step("brain", 30)
-        os.kill(sensor.pid, signal.SIGKILL)
+        prog.wait_step(other, 30)
+        os.kill(nodes[victim].pid, signal.SIGKILL)
         t0 = time.monotonic()
-        out, err = brain.communicate(timeout=30)
+        out, err = nodes[other].communicate(timeout=30)
         took = time.monotonic() - t0
     finally:
         prog.close()
-        for p in (sensor, brain):
+        for p in nodes.values():
             p.kill()
-    assert brain.returncode == 1, err
-    assert "node 'sensor'" in err and "at step" in err or "for step" in err, err
+    assert nodes[other].returncode == 1, err
+    assert f"node '{victim}'" in err and ("at step" in err or "for step" in err), err
     assert "Traceback" not in err
-    assert took < 10
-    assert (tmp_path / "brain_state" / "manifest.json").exists()  # --save-state honoured on a fault
+    assert took < 3 + 2, took
+    assert (tmp_path / f"{other}_state" / "manifest.json").exists()  # --save-state honoured on a fault
 
 
 def test_peer_that_never_comes(tmp_path):

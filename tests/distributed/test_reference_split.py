@@ -13,6 +13,8 @@ from neurosim.data import data_root
 from neurosim.distributed import launch
 from neurosim.spec import load_spec
 
+pytestmark = pytest.mark.slow   # RatSLAM over two processes, ~7 s
+
 ROOT = Path(__file__).resolve().parents[2]
 SPLIT = ROOT / "networks" / "ratslam_split.yaml"
 FRAMES = 60

@@ -123,6 +123,7 @@ def _assert_nothing_got_through(got, tmp_path):
     assert not (tmp_path / "evil").exists()
 
 
+@pytest.mark.slow
 def test_a_launched_run_is_closed_to_a_foreign_session(tmp_path):
     net = _net(tmp_path)
     info, result, got = {}, {}, {}
@@ -151,12 +152,13 @@ def test_a_launched_run_is_closed_to_a_foreign_session(tmp_path):
     assert not t.is_alive() and "error" not in result, result
     _assert_nothing_got_through(got, tmp_path)
     nodes = result["summary"]["nodes"]
-    assert nodes["brain"]["stopped"] == "stopped by request" and nodes["sensor"]["stopped"] == "end of data", nodes
+    assert all(n["stopped"] == "stopped by request" for n in nodes.values()), nodes   # (one cut: both nodes)
     assert all(n["exit_code"] == 0 for n in nodes.values()), nodes
     _same_as_undisturbed(tmp_path / "run", tmp_path)
     assert not list((tmp_path / "run").glob("auth-*"))      # the run's credentials die with it
 
 
+@pytest.mark.slow
 def test_nodes_with_auth_files_are_closed_to_a_foreign_session(tmp_path):
     net = _net(tmp_path)
     cli = [sys.executable, "-m", "neurosim.cli"]
@@ -186,6 +188,7 @@ def test_nodes_with_auth_files_are_closed_to_a_foreign_session(tmp_path):
     _same_as_undisturbed(tmp_path / "run", tmp_path)
 
 
+@pytest.mark.slow
 def test_a_node_off_loopback_needs_authentication(tmp_path):
     port = free_ports(1)[0]
     base = [sys.executable, "-m", "neurosim.cli", "node", str(DEMO), "--node", "main", "--steps", "3",

@@ -67,6 +67,7 @@ def test_a_header_without_its_shape_field_is_a_counted_drop():
         decode(head, np.float32, (3,))
 
 
+@pytest.mark.slow
 @settings(max_examples=400, deadline=None)
 @given(st.binary(max_size=200))
 def test_no_byte_string_escapes_parse(payload):
@@ -76,6 +77,7 @@ def test_no_byte_string_escapes_parse(payload):
     assert box.dropped + box.received == 1
 
 
+@pytest.mark.slow
 @settings(max_examples=400, deadline=None)
 @given(st.lists(st.tuples(st.integers(0, 60), st.integers(0, 255)), max_size=6), st.integers(0, 60))
 def test_mutated_messages_are_decoded_or_dropped(flips, cut):

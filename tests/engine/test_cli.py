@@ -57,6 +57,7 @@ def test_run_save_and_resume(tmp_path):
     (["run", DEMO, "--steps", "3", "--load-state", "no_such_dir"], 2, "checkpoint directory not found"),
     (["list", "basic.protoype"], 2, "did you mean 'basic.prototypes'?"),
 ])
+@pytest.mark.slow
 def test_user_errors_exit_2_without_traceback(args, code, message, tmp_path):
     r = subprocess.run([sys.executable, "-m", "neurosim.cli", *args, "--help"] if False else
                        [sys.executable, "-m", "neurosim.cli", *args],
@@ -86,6 +87,7 @@ def test_runtime_error_exits_1_and_keeps_state(tmp_path, capsys):
     assert m["stopped"] == "error" and m["steps"] == 3
 
 
+@pytest.mark.slow
 def test_plot_graph_plan_list_schema(tmp_path, capsys):
     out = tmp_path / "run"
     main(["run", DEMO, "--steps", "20", "--out", str(out), "--no-progress"])
@@ -108,6 +110,7 @@ def test_plot_graph_plan_list_schema(tmp_path, capsys):
     assert "basic.prototypes" in schema["properties"]["groups"]["additionalProperties"]["properties"]["type"]["enum"]
 
 
+@pytest.mark.slow
 def test_sigterm_stops_cleanly_and_saves(tmp_path):
     ck = tmp_path / "ck"
     out = tmp_path / "run"

@@ -25,6 +25,8 @@ from numba import njit
 from neurosim.data import data_root
 from neurosim.kernels import dot_f32, fma, l1_sum4_f32, l1_sum_f32
 
+pytestmark = pytest.mark.slow   # fresh-cache subprocess runs, ~1 min
+
 ROOT = Path(__file__).resolve().parents[2]
 
 

@@ -1,5 +1,6 @@
 """Property tests: random valid specs load and round-trip to the same data;
 random invalid edits never raise anything but SpecError."""
+import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -8,6 +9,8 @@ from neurosim import NeurosimError, SpecError
 from neurosim.spec import load_spec
 
 from . import fixtures  # noqa: F401
+
+pytestmark = pytest.mark.slow   # hypothesis builds ~100 specs, ~6 s
 
 names = st.from_regex(r"[a-z][a-z0-9_]{0,6}", fullmatch=True)
 

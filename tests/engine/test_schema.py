@@ -46,6 +46,7 @@ def _problems(validator, files) -> list[str]:
     return out
 
 
+@pytest.mark.slow
 def test_schema_is_valid_draft_2020_12():
     jsonschema.Draft202012Validator.check_schema(json_schema())
 
@@ -56,6 +57,7 @@ def test_every_shipped_file_validates(validator):
     assert not problems, "schema rejects shipped files:\n" + "\n".join(problems)
 
 
+@pytest.mark.slow
 def test_cli_schema_validates_the_networks():
     out = subprocess.run([sys.executable, "-m", "neurosim.cli", "schema"], capture_output=True,
                          text=True, check=True, cwd=ROOT).stdout
@@ -85,7 +87,7 @@ def _variant(edit):
 
 def _spec_refuses(tmp_path, doc):
     p = tmp_path / "net.yaml"
-    p.write_text(yaml.safe_dump(doc))
+    p.write_text(json.dumps(doc))   # JSON is YAML, and quotes every string (safe_dump leaves 1e3 bare)
     with pytest.raises(SpecError):
         load_spec(p)
 
@@ -98,7 +100,7 @@ BROKEN = {
                           "'tauu' was unexpected"),
     "string for a float": (lambda d: d["groups"]["b"]["params"].update(tau="fast"), "groups/b/params/tau",
                            "not valid"),
-    # YAML 1.1 reads 1e3 as a string; spec.py takes no string for a float either
+    # a quoted "1e3" is a string for both (unquoted, 1e3 is a float: neurosim reads YAML 1.2 floats)
     "numeric string for a float": (lambda d: d["groups"]["b"]["params"].update(tau="1e3"),
                                    "groups/b/params/tau", "not valid"),
     "interpolated string for a float": (lambda d: d["groups"]["b"]["params"].update(tau="${t}0"),

@@ -69,6 +69,7 @@ def test_tuc_ground_truth_and_odometry_line_up_in_time(tuc):
     np.testing.assert_allclose(out["timestamp"][:, 0], tuc.odom_t[:1201])
 
 
+@pytest.mark.slow
 def test_tuc_loop_proposals_per_step(tuc):
     g = build(TUCLogSource)
     out = run(g)
@@ -94,6 +95,7 @@ def test_loop_table_with_selection():
     assert table[1, :, 2].tolist() == [0, 0] and table[0, 0, 2] == -1 and table[2, 0, 2] == 1
 
 
+@pytest.mark.slow
 def test_tuc_rejects_truncated_files(shared_data, tmp_path):
     d = shared_data / "tuc_corridor"
     data = (d / "Corridor_Input.txt").read_bytes()
@@ -179,6 +181,7 @@ def test_g2o_counts_match_the_file(new_college):
     np.testing.assert_allclose(chain_poses(g)[:, :2], g.poses[:, :2], atol=1e-4)
 
 
+@pytest.mark.slow
 def test_g2o_source_steps_and_loops(new_college):
     g = build(G2OGraph)
     out = run(g)

@@ -70,6 +70,7 @@ def test_gps_impossible_winter_speeds_are_repaired(root):
 
 
 # ------------------------------------------------------------- alignment
+@pytest.mark.slow
 def test_summer_offset_from_stops_and_tunnels(root):
     numbers, frames = N.season_frames(root, "summer")
     g = N.season_gps(root, "summer")
@@ -90,6 +91,7 @@ def test_summer_offset_from_stops_and_tunnels(root):
     assert (numbers[:16] - est.offset < 0).all() and numbers[16] - est.offset >= 0
 
 
+@pytest.mark.slow
 def test_offset_recovers_a_known_shift_of_the_real_log(root, tmp_path):
     """Dropping the first 137 rows of the summer log starts it 137 s later: the
     estimated offset must grow by exactly 137 s."""
@@ -101,6 +103,7 @@ def test_offset_recovers_a_known_shift_of_the_real_log(root, tmp_path):
     assert al.offset == 168.0 + 137.0
 
 
+@pytest.mark.slow
 def test_winter_needs_track_matching(root):
     numbers, frames = N.season_frames(root, "winter")
     g = N.season_gps(root, "winter")
@@ -156,6 +159,7 @@ def test_frame_odometry_over_the_first_1000_s(root):
 
 
 # ------------------------------------------------------------------ group
+@pytest.mark.slow
 def test_nordland_group_outputs(root):
     g = build(N.Nordland, season="winter", range=[100, 110], every=2)
     assert g.length() == 5
@@ -212,5 +216,5 @@ def test_truncated_frame_is_rejected(root, tmp_path):
 
 
 def test_missing_season_is_named(root, tmp_path):
-    with pytest.raises(BuildError, match=r"spring: not found"):
+    with pytest.raises(BuildError, match=r"param season: no season 'spring' in .*\(seasons there: .*summer"):
         build(N.Nordland, root=str(root), season="spring", gps=False)

@@ -31,6 +31,7 @@ def test_render_writes_the_panorama(tmp_path, capsys):
     assert im[:, 100:].max() == 0 and im[:, 2:90].max() > 0          # the left half is hidden
 
 
+@pytest.mark.slow
 def test_show_draws_the_plan_with_a_trajectory(tmp_path):
     out = tmp_path / "plan.png"
     assert run(["world", "show", "room", "-o", str(out), "--robot", "trajectory=loop",
@@ -62,3 +63,43 @@ def test_user_mistakes_are_neurosim_errors(tmp_path):
     with pytest.raises(BuildError, match="world file not found"):
         run(["world", "show", str(tmp_path / "w.yaml"), "-o", str(tmp_path / "p.png")])
     assert parse_pose(" 1.5, -2 ,45") == (1.5, -2.0, 45.0)
+
+
+@pytest.mark.parametrize("pose, words", [
+    ("100,100,0", "--pose 100,100,0: (100, 100) is outside world 'room' (x in (0, 5) m, y in (0, 6) m)"),
+    ("5.2,3,0", "--pose 5.2,3,0: (5.2, 3) is outside world 'room' (x in (0, 5) m, y in (0, 6) m)"),
+    ("=-0.5,3,0", "--pose -0.5,3,0: (-0.5, 3) is outside world 'room' (x in (0, 5) m, y in (0, 6) m)"),
+])
+def test_render_refuses_a_pose_outside_the_world(tmp_path, pose, words):
+    out = tmp_path / "p.png"
+    with pytest.raises(SpecError) as e:
+        run(["world", "render", "room", *([f"--pose{pose}"] if pose[0] == "=" else ["--pose", pose]),
+             "-o", str(out)])
+    assert str(e.value) == words
+    assert not out.exists()
+
+
+def test_render_refuses_a_pose_inside_a_solid(tmp_path):
+    with pytest.raises(SpecError) as e:          # the campus bin, a 0.6 m box at (14, 4)
+        run(["world", "render", "campus", "--pose", "14,4,0", "-o", str(tmp_path / "p.png")])
+    assert str(e.value) == ("--pose 14,4,0: (14, 4) is inside a solid of world 'campus' (a box, cylinder "
+                            "or tree trunk); the camera would see its inside")
+
+
+def test_pose_help_gives_the_units(capsys):
+    with pytest.raises(SystemExit):
+        run(["world", "render", "--help"])
+    assert "heading in degrees" in capsys.readouterr().out
+
+
+def test_the_readme_and_the_command_name_the_same_worlds(tmp_path, capsys):
+    from pathlib import Path
+    import re
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    row = next(line for line in readme.splitlines() if line.startswith("| `neurosim world "))
+    named = re.findall(r"`([a-z][a-z0-9_]*)`", row.split("|")[-2])
+    assert "cxt_abc" in named
+    assert run(["world", "list"]) == 0
+    listed = [line.split()[0] for line in capsys.readouterr().out.splitlines()]
+    assert set(named) == set(listed)
+    assert run(["world", "show", "cxt_abc", "-o", str(tmp_path / "cxt.png")]) == 0

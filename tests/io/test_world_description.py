@@ -141,3 +141,45 @@ def test_unknown_place_and_route_are_clear():
         room.route("lin")
     with pytest.raises(SpecError, match="no place 'gaol'; did you mean 'goal'"):
         room.place("gaol")
+
+
+@pytest.mark.parametrize("name", builtin_names())
+def test_built_in_routes_keep_clear_of_every_solid(name):
+    """Every route of every built-in world, sampled every 5 cm: no point inside a
+    box, cylinder or tree trunk, and the robot's body (0.25 m, against what blocks
+    it: walls and low solids) meets none of them on any leg."""
+    import numpy as np
+
+    from groups.io.world.groups import inside_solids
+    from groups.io.world.robot import blocked
+    from groups.io.world.scene import get_scene
+
+    w = load_world(name)
+    geom = get_scene(w, colour=False).geometry
+    seg = geom.seg[(geom.seg[:, 4] < 0.5) & (geom.seg_kind != 2)]      # as io.robot's collisions
+    circ = geom.circ[geom.circ[:, 3] < 0.5]
+    assert w.routes
+    for rname, r in w.routes.items():
+        pts = list(r.points) + ([r.points[0]] if r.closed else [])
+        for a, b in zip(pts[:-1], pts[1:]):
+            n = int(math.dist(a, b) / 0.05) + 2
+            xy = np.linspace(a, b, n)
+            inside = np.flatnonzero(inside_solids(w, xy))
+            assert not len(inside), f"{name} route {rname}: {xy[inside[0]]} is inside a solid"
+            assert not blocked(seg, circ, a, b, 0.25), f"{name} route {rname}: leg {a} → {b} meets a solid"
+
+
+def test_the_campus_loop_clears_its_solids():
+    """The route world-night drives (it went through the bin and the kiosk)."""
+    import numpy as np
+
+    from groups.io.world import robot as rb
+    from groups.io.world.groups import inside_solids
+    w = load_world("campus")
+    r = w.route("loop")
+    tr = rb.route(list(r.points), 0.25, math.radians(3.0), 0.1, closed=True, repeat=3)
+    assert len(tr.poses) > 900 and not inside_solids(w, tr.poses[:, :2]).any()
+    # the former square [4, 4]-[26, 26] did pass through them
+    old = rb.route([(4, 4), (26, 4), (26, 26), (4, 26)], 0.25, math.radians(3.0), 0.1, closed=True)
+    assert inside_solids(w, old.poses[:, :2]).sum() > 0
+    assert np.isfinite(tr.poses).all()

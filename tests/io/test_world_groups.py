@@ -196,7 +196,8 @@ def test_robot_and_panorama_errors_name_the_group_and_param(tmp_path):
         drive("io.robot", {"trajectory": "action"})
     with pytest.raises(BuildError, match="set trajectory: action"):
         drive("io.robot", {"trajectory": "line"}, {"action": [np.zeros(2)]})
-    with pytest.raises(SpecError, match="group 'g' param world: unknown world 'campuss'; did you mean 'campus'"):
+    with pytest.raises(SpecError, match=r"group 'g': param world: unknown world 'campuss'; "
+                                        r"did you mean 'campus'\? \(built-in worlds: "):
         drive("io.panorama", {"world": "campuss"})
     with pytest.raises(SpecError, match="no route 'nope'"):
         drive("io.robot", {"trajectory": "route", "route": "nope"})

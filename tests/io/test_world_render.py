@@ -72,6 +72,7 @@ def _poses_near_the_solids(r, rng, n_random):
     return np.vstack(pts)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["campus", "room", "corridor", "grid9", "cxt_abc"])
 def test_culled_kernel_is_bit_identical_to_the_exhaustive_one(name):
     """The culling (each solid tried only by the columns its arc of azimuths
@@ -147,6 +148,7 @@ def _accepted_hits(px, py, theta0, dalpha, W, seg, circ):
     return hs, hc
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["campus", "corridor", "cxt_abc"])
 def test_culling_keeps_every_solid_a_column_hits(name):
     """Column by column (blocks of one column), every solid whose hit the kernel

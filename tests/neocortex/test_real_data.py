@@ -10,6 +10,8 @@ from groups.neocortex.mcn import descriptors_to_csr, overlap_score
 from neurosim.network import build
 from neurosim.spec import load_spec
 
+pytestmark = pytest.mark.slow   # MCN and grid cells on real recordings, ~2 s
+
 ROOT = Path(__file__).resolve().parents[2]
 
 

@@ -401,6 +401,7 @@ def _script():
 SMALL = {"width": 720, "height": 120, "image_size": [120, 90], "n_words": 50}
 
 
+@pytest.mark.slow
 def test_displacement_strict_falls_soft_holds_better(tmp_path):
     """grid9 at small settings, three places learned (p1, p5, p9): back at a place
     its cell is at 1 and wins; displaced by 10 cm the paper's strict model keeps
@@ -430,7 +431,7 @@ def test_displacement_strict_falls_soft_holds_better(tmp_path):
     assert r["strict"]["displacement"]["0.100"]["recognition_rate"] >= 0.5
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_bow_places_script_quick(tmp_path):
     """scripts/bow_places.py --quick: test #1 (P = 1 back at the learned place,
     falling with the distance), test #2 (the nine places recognised; the own

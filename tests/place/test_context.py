@@ -255,6 +255,7 @@ def test_gist_views_reject_grey_blocks_for_colour_descriptors():
               {"blocks": [np.zeros((12, 60, 1), np.float32)], "centres": [np.zeros(3, np.float32)]})
 
 
+@pytest.mark.slow
 def test_split_descriptors_leave_cxt_lp_unchanged_and_balance_prefetch(tmp_path):
     """networks/cxt_lp.yaml computes the descriptors in place.cxt_gist_views; with
     cxt_views computing them itself (the previous form) every output of a short
@@ -441,6 +442,7 @@ def test_fused_block_grey_and_quickselect():
         assert np.sort(b[:kk]).tolist() == np.sort(a)[:kk].tolist()
 
 
+@pytest.mark.slow
 def test_decimated_dog_close_to_exact_and_same_points():
     from scipy.ndimage import gaussian_filter
     from groups.vision.focus import dog_kernel, gaussian_window

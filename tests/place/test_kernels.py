@@ -30,6 +30,7 @@ def test_recognition_f_rt_by_hand():
     np.testing.assert_allclose(out, [0.5, 0.0, 1.0], atol=1e-6)
 
 
+@pytest.mark.slow
 def test_topk_mean_by_hand():
     m = np.array([1.0, 0.2, 0.6, 0.9, 0.0, 0.4, 0.8, 0.1], np.float32)
     w = np.zeros((2, 8), np.float32)

@@ -19,6 +19,8 @@ from neurosim.network import build  # noqa: E402
 from neurosim.spec import load_spec  # noqa: E402
 from neurosim.testing import drive  # noqa: E402
 
+pytestmark = pytest.mark.slow   # place fields over whole sweeps, ~12 s
+
 
 def _mean(v):
     return float(np.mean(v))

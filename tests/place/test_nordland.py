@@ -7,6 +7,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
 
 
+@pytest.mark.slow
 @pytest.mark.data
 def test_nordland_winter_recognised_above_chance(shared_data, tmp_path):
     if not (Path(shared_data) / "nordland" / "summer").is_dir():

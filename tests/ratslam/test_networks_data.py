@@ -23,6 +23,7 @@ def _run(net, trace):
     return {k: np.array(v) for k, v in rows.items()}
 
 
+@pytest.mark.slow
 @pytest.mark.data
 @pytest.mark.parametrize("name", ["ratslam", "pcnn_ratslam"])
 def test_nordland_network_maps_the_track(shared_data, name):
@@ -42,6 +43,7 @@ def test_nordland_network_maps_the_track(shared_data, name):
     assert ate["rmse"] < 0.2 * travelled, ate
 
 
+@pytest.mark.slow
 @pytest.mark.data
 def test_tuc_back_end_follows_odometry(shared_data):
     """The back end on 300 steps (2 Hz) of the TUC corridor odometry without loop

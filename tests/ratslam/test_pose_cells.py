@@ -34,6 +34,7 @@ def test_separable_kernel_is_openratslam_3d():
     np.testing.assert_allclose(np.einsum("i,j,k->ijk", w, w, w), gaussian_3d(7, 1.0), rtol=1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("centre", [(15, 15, 18), (0, 29, 35), (1, 14, 0)])   # interior and across the wraps
 def test_attractor_box_equals_dense(centre):
     P = _packet(centre)
@@ -56,6 +57,7 @@ def test_attractor_keeps_a_stable_packet():
     assert np.count_nonzero(P) < 7 ** 3          # compact: the inhibition keeps it inside the kernel
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("v,w", [(0.37, 0.0), (2.6, 0.0), (-1.3, 0.0), (0.0, 2.4), (0.8, -0.7)])
 def test_path_integration_kernel_matches_reference(v, w):
     P = _packet((5, 28, 7))

@@ -53,6 +53,7 @@ def test_kernel_prefilter_keeps_template_order():
     assert (b, s, db) == (10, 0, 0.0)
 
 
+@pytest.mark.slow
 def test_kernel_vectorises():
     """The inner sum over a template's pixels compiles to packed (SIMD) float32
     arithmetic without fastmath, through the order-fixed sums of neurosim.kernels (a

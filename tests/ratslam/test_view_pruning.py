@@ -211,6 +211,7 @@ def test_pruning_follows_state_changes():
     assert hs[1].group.templates is not None
 
 
+@pytest.mark.slow
 @pytest.mark.data
 def test_pruned_is_brute_force_on_nordland(shared_data):
     """Real templates (networks/ratslam.yaml's vision.template on 150 summer, then the

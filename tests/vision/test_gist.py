@@ -54,6 +54,7 @@ def test_proflum_values():
     assert not profile(GI.ProfLum, np.full((8, 16), 0.4, np.float32)).any()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("response", ["real", "magnitude"])
 @pytest.mark.parametrize("wrap", [False, True])
 def test_gabor_bank_matches_direct_convolution(response, wrap):

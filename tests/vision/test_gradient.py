@@ -116,6 +116,7 @@ def test_orientation_switch_and_params():
             build(G.DericheGradient, {"alpha": bad}, image=img)
 
 
+@pytest.mark.slow
 def test_gradient_accepts_non_contiguous_float64():
     img = np.random.default_rng(2).random((40, 30))
     view = img.T                                            # (30, 40) float64, not contiguous

@@ -18,6 +18,7 @@ def views(img, points, **params):
 GEOMS = [(6.25, 40.0, 32, 32), (2.0, 20.0, 16, 16), (10.0, 64.0, 18, 3), (1.0, 5.0, 8, 4), (3.0, 30.0, 8, 8)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("geom", GEOMS)
 @pytest.mark.parametrize("wrap", [False, True])
 def test_kernel_matches_explicit_sampling(geom, wrap):
@@ -48,6 +49,7 @@ def test_taps_are_normalised_cell_means():
     assert not views(img, [50, 50]).any()                    # minmax of a constant view: zeros
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("size", [[32, 32], [16, 16], [8, 12]])
 @pytest.mark.parametrize("turns", [1, 2, 3])
 def test_quarter_turn_of_the_patch_rolls_the_view(size, turns):

@@ -78,6 +78,7 @@ def cv2():
     return pytest.importorskip("cv2", reason="OpenCV is the optional extra neurosim[vision]")
 
 
+@pytest.mark.slow
 @pytest.mark.data
 def test_vocabulary_and_landmarks_on_kitti(cv2, shared_data, tmp_path):
     vfile = tmp_path / "vocab.npy"

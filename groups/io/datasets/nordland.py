@@ -35,6 +35,7 @@ import numpy as np
 
 from neurosim import BuildError, Output, Param, Port, register_group
 from neurosim.data import data_path
+from neurosim.errors import did_you_mean
 
 from .base import SequenceSource
 from .image_folder import IMAGE_PARAMS, ImageSequence
@@ -54,6 +55,20 @@ def nordland_root(root: str | None) -> Path:
     if root is None:
         return data_path("nordland")
     return require_dir(root, "the Nordland folder holding <season>/images-NNNNN.png and gps/<season>.csv")
+
+
+def _check_season(root: Path, season: str, gps: bool = False) -> None:
+    """Refuse a season the Nordland folder does not hold, listing those it holds
+    (season folders of frames, or the GPS logs gps/<season>.csv)."""
+    if gps:
+        there = (root / "gps" / f"{season}.csv").is_file()
+        known = sorted(p.stem for p in (root / "gps").glob("*.csv"))
+    else:
+        there = (root / season).is_dir()
+        known = sorted(p.name for p in root.iterdir() if p.is_dir() and p.name != "gps")
+    if not there:
+        raise BuildError(f"param season: no season '{season}' in {root}{did_you_mean(season, known)} "
+                         f"(seasons there: {', '.join(known) or 'none'})")
 
 
 def list_frames(folder: Path) -> tuple[np.ndarray, list[Path]]:
@@ -231,6 +246,7 @@ class Nordland(SequenceSource):
 
     def setup(self, inputs):
         root = nordland_root(self.p.root)
+        _check_season(root, self.p.season)
         folder = root / self.p.season
         numbers, files = list_frames(folder)
         sel = self._select(len(numbers))
@@ -315,6 +331,7 @@ class NordlandGPSSource(SequenceSource):
 
     def setup(self, inputs):
         root = nordland_root(self.p.root)
+        _check_season(root, self.p.season, gps=True)
         gps = season_gps(root, self.p.season, self.p.max_bad_rows)
         times = gps.t if self.p.rate is None else np.arange(0.0, gps.t[-1] + 1e-9, 1.0 / self.p.rate)
         sel = self._select(len(times))

@@ -233,7 +233,9 @@ def campus() -> dict:
         "objects": objects,
         "places": {f"c{i}": p for i, p in enumerate(line)},
         "routes": {"line": [line[0], line[-1]],
-                   "loop": {"points": [[4, 4], [26, 4], [26, 26], [4, 26]], "closed": True}},
+                   # ≥ 0.45 m from every solid: the bin at (14, 4), the kiosk's corner and the
+                   # parked cars sat on the former [4, 4]-[26, 26] square
+                   "loop": {"points": [[4, 5], [25.5, 5], [25.5, 24], [4, 24]], "closed": True}},
         "distractors": [
             {"path": [[2, 8], [28, 11]], "speed": 1.2, "material": "coat_red"},
             {"path": [[6, 28], [12, 3]], "speed": 1.0, "material": "coat_dark", "phase": 10},

@@ -16,6 +16,7 @@ import yaml
 
 from neurosim import BuildError, SpecError
 from neurosim.params import resolve_params
+from neurosim.yamlio import Loader
 
 from .description import builtin_names, load_world
 
@@ -42,7 +43,8 @@ def add_commands(subparsers) -> None:
     s = sub.add_parser("render", help="render one panorama at a pose to an image")
     s.add_argument("world", help="built-in world name or .yaml/.json file")
     s.add_argument("--pose", required=True, metavar="X,Y,THETA",
-                   help="position in metres and heading in degrees (counter-clockwise from +x)")
+                   help="position in metres and heading in degrees (counter-clockwise from +x); "
+                        "a negative x is written --pose=-1,2,0")
     s.add_argument("-o", "--output", default="pano.png", metavar="FILE", help="image file (default pano.png)")
     s.add_argument("--width", type=int, default=1500, help="columns (default 1500)")
     s.add_argument("--height", type=int, default=240, help="rows (default 240)")
@@ -64,7 +66,7 @@ def _kv(items, option: str) -> dict:
             raise SpecError(f"{option} {item!r}: expected K=V")
         k, v = item.split("=", 1)
         try:
-            out[k.strip()] = yaml.safe_load(v) if v.strip() else None
+            out[k.strip()] = yaml.load(v, Loader=Loader) if v.strip() else None
         except yaml.YAMLError as e:
             raise SpecError(f"{option} {item!r}: cannot read the value ({e})") from None
     return out
@@ -142,7 +144,17 @@ def cmd_render(args) -> int:
 
     from .groups import Panorama
 
+    from .groups import inside_solids
+
     x, y, th = parse_pose(args.pose)
+    world = load_world(args.world)
+    x0, y0, x1, y1 = world.area
+    if not (x0 < x < x1 and y0 < y < y1):   # behind the walls the panorama shows their back faces
+        raise SpecError(f"--pose {args.pose}: ({x:g}, {y:g}) is outside world '{world.name}' (x in "
+                        f"({x0:g}, {x1:g}) m, y in ({y0:g}, {y1:g}) m)")
+    if inside_solids(world, np.array([[x, y]]))[0]:
+        raise SpecError(f"--pose {args.pose}: ({x:g}, {y:g}) is inside a solid of world '{world.name}' "
+                        f"(a box, cylinder or tree trunk); the camera would see its inside")
     out = _check_output(args.output)
     if args.scale < 1 or args.scale > 16:
         raise SpecError(f"--scale {args.scale}: expected an integer in [1, 16]")

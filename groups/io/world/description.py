@@ -52,6 +52,7 @@ import yaml
 
 from neurosim import BuildError, SpecError
 from neurosim.errors import did_you_mean
+from neurosim.yamlio import Loader
 
 from . import textures as tx
 
@@ -242,12 +243,12 @@ def read_world_file(path: Path) -> tuple[Any, _Src]:
             raise SpecError(f"{label}:{e.lineno}: not valid JSON ({e.msg})") from None
         # JSON is YAML: compose it again only for the line numbers
         try:
-            lines = _line_map(yaml.compose(text, Loader=yaml.SafeLoader))
+            lines = _line_map(yaml.compose(text, Loader=Loader))
         except yaml.YAMLError:
             lines = {}
         return data, _Src(label, lines)
     try:
-        loader = yaml.SafeLoader(text)
+        loader = Loader(text)          # 1e3 is a number, as in a network file
         try:
             node = loader.get_single_node()
             data = loader.construct_document(node) if node is not None else None
@@ -640,15 +641,25 @@ _cache: dict[tuple, World] = {}
 _lock = threading.Lock()
 
 
+# World files shipped beside this module (cxt_abc.yaml) are built-in worlds too,
+# by their name: the README and the scripts name them so.
+_SHIPPED = Path(__file__).resolve().parent
+
+
+def _shipped() -> dict[str, Path]:
+    return {p.stem: p for p in sorted(_SHIPPED.glob("*.yaml"))}
+
+
 def builtin_names() -> list[str]:
     from .builtins import BUILTINS
-    return sorted(BUILTINS)
+    return sorted({*BUILTINS, *_shipped()})
 
 
 def load_world(spec: str | Path | dict) -> World:
-    """A world by built-in name (``room``, ``campus``, ``corridor``, ``grid9``), by
-    path to a ``.yaml``/``.yml``/``.json`` file, or from a dict. Results are cached
-    (files by path, modification time and size)."""
+    """A world by built-in name (``room``, ``campus``, ``corridor``, ``grid9``, or a
+    world file shipped with this package: ``cxt_abc``), by path to a
+    ``.yaml``/``.yml``/``.json`` file, or from a dict. Results are cached (files by
+    path, modification time and size)."""
     from .builtins import BUILTINS
 
     if isinstance(spec, dict):
@@ -661,12 +672,15 @@ def load_world(spec: str | Path | dict) -> World:
                 _cache[key] = parse_world(BUILTINS[s](), f"built-in world '{s}'")
             return _cache[key]
     path = Path(s).expanduser()
-    if not path.exists():
+    shipped = _shipped()
+    if not path.exists() and s in shipped:
+        path = shipped[s]
+    elif not path.exists():
+        names = builtin_names()
         if path.suffix.lower() in (".yaml", ".yml", ".json") or "/" in s:
-            raise BuildError(f"{s}: world file not found (or give a built-in world: "
-                             f"{', '.join(sorted(BUILTINS))})")
-        raise SpecError(f"unknown world '{s}'{did_you_mean(s, BUILTINS)}: not a built-in world "
-                        f"({', '.join(sorted(BUILTINS))}) nor an existing .yaml/.json file")
+            raise BuildError(f"{s}: world file not found (or give a built-in world: {', '.join(names)})")
+        raise SpecError(f"unknown world '{s}'{did_you_mean(s, names)} (built-in worlds: "
+                        f"{', '.join(names)}; or a .yaml/.json world file)")
     if path.is_dir():
         raise BuildError(f"{s}: is a folder, expected a world .yaml/.json file")
     st = path.stat()

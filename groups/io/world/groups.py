@@ -41,7 +41,7 @@ def _world(group: Group) -> World:
     try:
         return load_world(group.p.world)
     except (SpecError, BuildError) as e:
-        raise type(e)(f"group '{group.name}' param world: {e}") from None
+        raise type(e)(f"group '{group.name}': param world: {e}") from None
 
 
 def _bad(group: Group, param: str, text: str) -> SpecError:
@@ -73,7 +73,8 @@ class Robot(Group):
     ``odometry`` (v m/s, ω rad/s), ``time`` (s)."""
 
     params = {
-        "world": Param("room", str, doc="built-in world (room, campus, corridor, grid9) or a .yaml/.json file"),
+        "world": Param("room", str, doc="built-in world (room, campus, corridor, grid9, cxt_abc) or a "
+                                         ".yaml/.json file"),
         "trajectory": Param("line", str, choices=("line", "grid", "loop", "route", "route_file", "places",
                                                   "static", "action"), doc="how the robot moves"),
         "route": Param(None, str, nullable=True,
@@ -309,7 +310,8 @@ class Panorama(Group):
     column 0 looks at the believed world azimuth 0."""
 
     params = {
-        "world": Param("room", str, doc="built-in world (room, campus, corridor, grid9) or a .yaml/.json file"),
+        "world": Param("room", str, doc="built-in world (room, campus, corridor, grid9, cxt_abc) or a "
+                                         ".yaml/.json file"),
         "width": Param(360, int, low=8, high=8192, unit="px",
                        doc="columns W over 360° (the paper: 1500 in Figs. 9 and 11, 750 in Fig. 12)"),
         "height": Param(60, int, low=1, high=4096, unit="px",
