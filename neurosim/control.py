@@ -162,9 +162,18 @@ def request(prefix: str, node: str, command: str, params: str = "", connect=(), 
             for r in replies:
                 if r.ok is not None:
                     return json.loads(r.ok.payload.to_bytes())
-                raise TransportError(json.loads(r.err.payload.to_bytes()).get("error", "error"))
+                raise TransportError(_error_text(r.err.payload.to_bytes(), node, command))
             if time.monotonic() > deadline:
                 raise TransportError(f"node '{node}' did not answer {command} on {prefix} within {timeout:g} s")
+
+
+def _error_text(payload: bytes, node: str, command: str) -> str:
+    """A node's error reply ({"error": …}), or Zenoh's own (e.g. "Timeout": a
+    node on the route did not answer in time)."""
+    try:
+        return str(json.loads(payload)["error"])
+    except (ValueError, KeyError, TypeError):
+        return f"node '{node}' did not answer {command}: {payload[:200].decode(errors='replace')}"
 
 
 def watch(prefix: str, node: str, output: str, connect=(), config_file=None, count: int | None = None,

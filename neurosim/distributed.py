@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import secrets
 import shutil
 import signal
@@ -492,6 +493,25 @@ class _Report(Observer):
             self.fabric.report(step + 1)
 
 
+LAUNCH_PID = "NEUROSIM_LAUNCH_PID"   # set by launch for its nodes
+
+
+def _stop_with_launch() -> None:
+    """A node started by ``launch`` gets SIGTERM when launch dies, even by
+    ``kill -9`` (Linux ``PR_SET_PDEATHSIG``): it then stops with the others at
+    one step instead of running on as an orphan."""
+    parent = os.environ.get(LAUNCH_PID)
+    if not parent or not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)   # 1: PR_SET_PDEATHSIG
+    except (OSError, AttributeError):   # (no prctl: the node then outlives a killed launch)
+        return
+    if os.getppid() != int(parent):     # launch died before the call above
+        raise TransportError("the launch that started this node is gone")
+
+
 def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: int = 0,
              out_dir: Path | None = None, save_state: Path | None = None, load_state: Path | None = None,
              threads: int = 1, progress: bool = False, check_finite: bool = True, observers=()) -> dict:
@@ -509,12 +529,15 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
         raise SpecError(f"--mode {opts.mode}: expected sync or async")
     local = {g for g, n in where.items() if n == opts.node}
     peers = [n for n in placement if n != opts.node]
+    _stop_with_launch()
     net = build(spec, seed=seed, threads=threads, check_finite=check_finite)
     prefix = f"neurosim/{spec.name}/{opts.run_id}"
     result = {"node": opts.node, "groups": sorted(local), "steps": 0, "stopped": None, "error": None}
     try:
         if load_state is not None:
             checkpoint.load(net, load_state, only=local)
+        if out_dir is not None:   # (an async node's source_step streams open during the run)
+            out_dir.mkdir(parents=True, exist_ok=True)
         conf = _node_config(opts, peers)
         with open_session(conf) as session:
             fabric = Fabric(session, prefix, opts.node, peers)
@@ -715,9 +738,10 @@ def launch(network_file: Path, spec: NetworkSpec, *, steps: int | None, out_dir:
             cmd += extra or []
             log_path = out_dir / f"node-{node}.log"
             procs[node] = (subprocess.Popen(cmd, stdout=open(log_path, "w"), stderr=subprocess.STDOUT,
-                                            start_new_session=True), log_path)
+                                            start_new_session=True,
+                                            env={**os.environ, LAUNCH_PID: str(os.getpid())}), log_path)
         info = {"run_id": run_id, "endpoints": endpoints, "operator": creds.get("operator"),
-                "viewer": creds.get("viewer")}
+                "viewer": creds.get("viewer"), "pids": {n: p.pid for n, (p, _log) in procs.items()}}
         # how to reach the run while it runs (ctl, watch); no secret in it
         (out_dir / "launch.json").write_text(json.dumps(info, indent=1, default=str))
         if on_start is not None:

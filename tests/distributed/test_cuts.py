@@ -5,6 +5,7 @@ continues exactly as the uninterrupted run.
 
 Synchronised on the nodes' steps (the operator's ``status``), every wait bounded."""
 import hashlib
+import os
 import json
 import shutil
 import signal
@@ -30,6 +31,17 @@ NETS = {
     "two": "sensor: [points]\n  brain: [protos, winner, trace]\n",
     "three": "sensor: [points]\n  cortex: [protos]\n  motor: [winner, trace]\n",
 }
+
+
+def _end(proc):
+    """Stop a launch left running by a failed test: SIGTERM first (its nodes stop
+    with it), then SIGKILL (its nodes then get SIGTERM from the kernel)."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
 
 
 def _net(tmp_path, name):
@@ -106,7 +118,7 @@ def test_ctl_save_is_one_cut_that_resumes_bit_for_bit(tmp_path, name):
         assert stop["stopping_at_step"] > at
         _out, err = proc.communicate(timeout=120)
     finally:
-        proc.kill()
+        _end(proc)
     assert proc.returncode == 0, err
     for node in nodes:   # the stop was one cut too: every node ends at the same step
         m = json.loads((out / f"manifest-{node}.json").read_text())
@@ -131,7 +143,7 @@ def test_sigterm_to_launch_stops_every_node_at_one_step_and_saves(tmp_path):
         proc.send_signal(signal.SIGTERM)
         _out, err = proc.communicate(timeout=60)
     finally:
-        proc.kill()
+        _end(proc)
     assert proc.returncode == 0, err
     ends = {}
     for node in ("sensor", "brain"):
@@ -166,3 +178,39 @@ def test_launch_save_then_resume_equals_the_whole_run_cli(tmp_path):
         whole = np.load(tmp_path / "whole" / f"{k}.npy")
         assert both.shape == whole.shape and hashlib.sha256(both.tobytes()).digest() == \
             hashlib.sha256(whole.tobytes()).digest(), k
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/status").read_text().split("State:")[1].split()[0]
+    except (FileNotFoundError, IndexError):
+        return False
+    return state != "Z"   # (a zombie has ended; nobody may reap it in a container)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_kill_9_of_launch_leaves_no_orphan(tmp_path):
+    net = _net(tmp_path, "two")
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "neurosim.cli", "launch", str(net), "--steps", "1000000",
+                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=ROOT, start_new_session=True)
+    pids = []
+    try:
+        run_id, eps, op = _operator(out)
+        pids = list(json.loads((out / "launch.json").read_text())["pids"].values())
+        _status(f"neurosim/demo_two/{run_id}", "brain", eps, op, 20)
+        proc.kill()
+        proc.wait(timeout=10)
+        deadline = time.monotonic() + 30
+        while any(_alive(p) for p in pids):
+            assert time.monotonic() < deadline, "launch's nodes outlived it"
+            time.sleep(0.05)
+    finally:
+        _end(proc)
+        for p in pids:
+            if _alive(p):
+                os.kill(p, signal.SIGKILL)
+    ends = {n: json.loads((out / f"manifest-{n}.json").read_text()) for n in ("sensor", "brain")}
+    assert {m["stopped"] for m in ends.values()} == {"signal"}
+    assert len({m["end_step"] for m in ends.values()}) == 1, ends   # one cut, as for SIGTERM

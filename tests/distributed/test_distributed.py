@@ -406,3 +406,46 @@ def test_nodes_of_different_runs_refuse_to_start_naming_the_field(tmp_path):
     assert refused["sensor"] in err_a or refused["brain"] in err_b, (err_a, err_b)
     assert "params.vigilance is" in err_a and "params.vigilance is" in err_b, (err_a, err_b)
     assert "Traceback" not in err_a + err_b
+
+
+ASYNC_NET = """
+network: async_{name}
+groups:
+  src: {{type: basic.noise, size: 64}}
+  made: {{type: test.busy, size: 64, params: {{reps: {producer}}}}}
+  used: {{type: test.busy, size: 64, params: {{reps: {consumer}}}}}
+links:
+  - {{from: src, to: made, type: one_to_one}}
+  - {{from: made, to: used, type: one_to_one}}
+placement:
+  producer: [src, made]
+  consumer: [used]
+"""
+
+
+@pytest.mark.parametrize("name,producer,consumer", [("slow_producer", 20000, 5000), ("fast_producer", 5000, 20000)])
+def test_async_semantics(tmp_path, name, producer, consumer):
+    """What an asynchronous consumer sees (README, "async"): the newest value at
+    each of its steps, its step recorded (source_step). A slower producer: values
+    are used several times (source_step repeats, never ahead of the step). A
+    faster one: values are skipped (source_step jumps) and the producer runs
+    ahead (source_step > step). A producer that ends normally leaves its last value
+    to the consumer, which runs its own steps (one that dies or fails stops it).""" 
+    net = tmp_path / f"{name}.yaml"
+    net.write_text(ASYNC_NET.format(name=name, producer=producer, consumer=consumer))
+    out = tmp_path / "run"
+    codes = _run_nodes(net, f"as{name}{os.getpid()}", 400,
+                       {n: ["--mode", "async", "--out", str(out), "--timeout", "15"] for n in ("producer", "consumer")},
+                       fixtures=True)
+    assert [c for c, _ in codes] == [0, 0], codes
+    src = np.load(out / "made.out.source_step.npy")
+    steps = np.arange(len(src))
+    assert src[0] >= 0                   # it started on a real first value, not on zeros
+    assert np.all(np.diff(src) >= 0)     # never an older value than before
+    assert len(src) == 400
+    age = steps - src
+    if name == "slow_producer":   # each value used several times, the consumer drawing ahead
+        assert (np.diff(src) == 0).sum() > 30 and (np.diff(src) > 0).sum() > 3
+        assert age[-1] > age[len(age) // 2]
+    else:                         # values skipped, the producer ahead (negative age)
+        assert (np.diff(src) > 1).sum() > 3 and (age < 0).any()
