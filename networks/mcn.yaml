@@ -12,7 +12,7 @@ params:
   m: 4096
   prediction: lateral
 groups:
-  frames:   {type: io.nordland, params: {season: "${season}"}}
+  frames:   {type: io.nordland, params: {season: "${season}", gps: false}}   # reads no odometry
   template: {type: vision.template, params: {size: [32, 16], patch_normalise: 2}}
   code:     {type: vision.slsbh, params: {m: "${m}", fraction: 0.25}}
   mcn:      {type: neocortex.minicolumns,

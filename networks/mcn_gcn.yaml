@@ -16,6 +16,7 @@ params:
   cell: 20.0
   top_percent: 10.0
 groups:
+  frames: {params: {gps: true}}          # the GCN is moved by the GPS odometry (frames.delta)
   gcn: {type: entorhinal.grid_cells, size: [100, 100, 18],
         params: {cell_size: ["${cell}", "${cell}"], sigma_inh: [7.0, 7.0, 2.5], cutoff: 0.001,
                  top_percent: "${top_percent}", start: [50.0, 50.0, 0.0]}}

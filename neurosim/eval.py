@@ -2,13 +2,16 @@
 
 Conventions: ``S[i, j]`` is the similarity of query i to database entry j
 (higher = more similar); ``G[i, j]`` is True where i and j are the same place.
-All functions are vectorised numpy.
+All functions are vectorised numpy, but for the SAD kernel of the image
+baselines (numba).
 """
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from .errors import NeurosimError
+from .kernels import l1_sum4_f32, l1_sum_f32
 
 
 def _check(S, G):
@@ -224,3 +227,217 @@ def winners_to_noise_ratio(A, k: int = 3) -> float:
     noise = s[:, k:].mean(axis=1)
     ratio = np.where(noise > 0, win / np.maximum(noise, 1e-300), np.inf)
     return float(np.mean(ratio[np.isfinite(ratio)])) if np.isfinite(ratio).any() else float("inf")
+
+
+# ------------------------------------------------------------------ baselines
+# The two image baselines every place-recognition result is printed beside
+# (issue 19): a single patch-normalised image compared by the sum of absolute
+# differences (SAD), and a SeqSLAM-style sequence match that sums those
+# differences along the diagonal of the difference matrix. One protocol for
+# models and baselines alike (:func:`place_recognition`): the database and the
+# queries are frames of two traverses indexed in frame units (Nordland: frame k
+# of summer is the place of frame k of winter), a match is true within
+# ± ``tolerance`` frames, and dark frames (mean intensity ≤ 25 of 255) are
+# skipped in both: a dark query is not scored and a dark database frame is no
+# candidate.
+
+#: mean intensity (of 255) at or below which a frame is dark (tunnels, night, the
+#: blank first frames of Nordland): skipped as query and as database entry
+DARK_MEAN = 25.0
+#: side of the square patches of the SeqSLAM patch normalisation (px)
+PATCH = 8
+#: frames of the SeqSLAM-style sequence
+SEQUENCE_LENGTH = 10
+#: ± frames within which a match is the same place
+TOLERANCE = 2
+
+
+def dark_frames(images, threshold: float = DARK_MEAN, scale: float = 255.0) -> np.ndarray:
+    """Boolean mask (n,) of the frames whose mean intensity × ``scale`` is ≤
+    ``threshold``; ``images`` (n, h, w) with values in [0, 1] by default
+    (``scale`` = 255; pass ``scale=1`` for 8-bit values)."""
+    a = np.asarray(images, np.float64)
+    if a.ndim < 2:
+        raise NeurosimError(f"dark_frames: expected (n, h, w) images, got shape {a.shape}")
+    return a.reshape(a.shape[0], -1).mean(axis=1) * scale <= threshold
+
+
+def patch_normalise(images, patch: int = PATCH) -> np.ndarray:
+    """SeqSLAM's patch normalisation (Milford & Wyeth, ICRA 2012; OpenSeqSLAM's
+    ``patchNormalize``): every non-overlapping ``patch`` × ``patch`` block of each
+    image minus its mean, over its standard deviation (a flat block becomes 0).
+    ``images`` (n, h, w) with h and w multiples of ``patch``; float32 out."""
+    a = np.asarray(images, np.float64)
+    if a.ndim == 2:
+        a = a[None]
+    n, h, w = a.shape
+    if patch < 1 or h % patch or w % patch:
+        raise NeurosimError(f"patch_normalise: images of {h}×{w} px are not a whole number of "
+                            f"{patch}×{patch} patches")
+    b = a.reshape(n, h // patch, patch, w // patch, patch)
+    mean = b.mean(axis=(2, 4), keepdims=True)
+    std = b.std(axis=(2, 4), keepdims=True)
+    z = np.where(std > 0, (b - mean) / np.where(std > 0, std, 1.0), 0.0)
+    return z.reshape(n, h, w).astype(np.float32)
+
+
+@njit(nogil=True, cache=True)
+def _sad_kernel(Q, B, out):
+    """out[i, j] = Σ_p |Q[i, p] − B[j, p]| / P over float32 rows (the order of the
+    sum fixed by :func:`~neurosim.kernels.l1_sum_f32`; ``l1_sum4_f32`` gives the
+    same bits for four rows at once)."""
+    inv = np.float32(1.0 / Q.shape[1])
+    m = B.shape[0]
+    m4 = m - m % 4
+    for i in range(Q.shape[0]):
+        q = Q[i]
+        for j in range(0, m4, 4):               # four database rows per load of the query
+            s0, s1, s2, s3 = l1_sum4_f32(q, B[j], B[j + 1], B[j + 2], B[j + 3])
+            out[i, j] = s0 * inv
+            out[i, j + 1] = s1 * inv
+            out[i, j + 2] = s2 * inv
+            out[i, j + 3] = s3 * inv
+        for j in range(m4, m):
+            out[i, j] = l1_sum_f32(q, B[j]) * inv
+
+
+def sad_matrix(queries, database) -> np.ndarray:
+    """D[i, j] = mean_p |q_i(p) − d_j(p)| between two sets of images (any shape
+    per image, flattened), float64 (n_query, n_db). Lower = more similar."""
+    Q = np.ascontiguousarray(np.asarray(queries, np.float32).reshape(len(queries), -1))
+    B = np.ascontiguousarray(np.asarray(database, np.float32).reshape(len(database), -1))
+    if Q.shape[1] != B.shape[1]:
+        raise NeurosimError(f"sad_matrix: query images of {Q.shape[1]} values, database images of {B.shape[1]}")
+    out = np.zeros((Q.shape[0], B.shape[0]), np.float32)
+    if Q.size and B.size:
+        _sad_kernel(Q, B, out)
+    return out.astype(np.float64)
+
+
+def sequence_offsets(length: int = SEQUENCE_LENGTH, window: str = "centred") -> np.ndarray:
+    """Frame offsets k of an L-frame sequence about the compared pair:
+    ``centred`` −⌊(L−1)/2⌋ … ⌈(L−1)/2⌉ (SeqSLAM: −4 … 5 for L = 10), ``trailing``
+    −(L−1) … 0 (the current frame and the L − 1 before it: what an online system
+    has seen when it decides)."""
+    if length < 1:
+        raise NeurosimError(f"sequence length must be ≥ 1, got {length}")
+    if window == "centred":
+        return np.arange(length) - (length - 1) // 2
+    if window == "trailing":
+        return np.arange(length) - (length - 1)
+    raise NeurosimError(f"sequence window must be 'centred' or 'trailing', got {window!r}")
+
+
+def sequence_difference(D, length: int = SEQUENCE_LENGTH, query_valid=None, db_valid=None,
+                        window: str = "centred") -> np.ndarray:
+    """SeqSLAM-style sequence difference: the differences summed along the
+    diagonal over L frames about (i, j),
+
+        D_seq[i, j] = L / |K_ij| · Σ_{k ∈ K_ij} D[i + k, j + k],
+        K_ij = {k ∈ offsets(L) : 0 ≤ i + k < n_q, 0 ≤ j + k < n_db,
+                query i + k and database j + k valid}
+
+    i.e. the sum over the L-frame sequence at velocity 1 (the two traverses are
+    frame-synchronised: Milford & Wyeth, SeqSLAM, ICRA 2012, with the velocity
+    search fixed at 1 and no local contrast enhancement), pairs that hold a
+    skipped (dark) frame or fall outside the traverses left out and the sum
+    scaled back to L terms. ``window`` (:func:`sequence_offsets`): ``centred``
+    as SeqSLAM (uses ⌈(L−1)/2⌉ frames after the query), or ``trailing`` (causal).
+    inf where K_ij is empty."""
+    D = np.asarray(D, np.float64)
+    nq, nd = D.shape
+    vq = np.ones(nq, bool) if query_valid is None else np.asarray(query_valid, bool)
+    vd = np.ones(nd, bool) if db_valid is None else np.asarray(db_valid, bool)
+    ok = vq[:, None] & vd[None, :] & np.isfinite(D)
+    Dv = np.where(ok, D, 0.0)
+    total = np.zeros_like(Dv)
+    count = np.zeros(D.shape, np.int64)
+    for k in sequence_offsets(length, window):      # one shifted copy per offset: vectorised
+        k = int(k)
+        if abs(k) >= min(nq, nd):
+            continue
+        if k >= 0:
+            total[:nq - k, :nd - k] += Dv[k:, k:]
+            count[:nq - k, :nd - k] += ok[k:, k:]
+        else:
+            total[-k:, -k:] += Dv[:nq + k, :nd + k]
+            count[-k:, -k:] += ok[:nq + k, :nd + k]
+    return np.where(count > 0, total * length / np.maximum(count, 1), np.inf)
+
+
+def place_recognition(S, query_frames, db_frames, tolerance: int = TOLERANCE, query_valid=None,
+                      db_valid=None, lower_is_better: bool = False) -> dict:
+    """Precision–recall, AUC, max F1 and recall@1 of a similarity (or, with
+    ``lower_is_better``, difference) matrix ``S`` (n_query, n_db) under the
+    common protocol: G[i, j] = |query_frames[i] − db_frames[j]| ≤ tolerance
+    (frame units); queries with ``query_valid`` False are not scored, database
+    entries with ``db_valid`` False are no candidates. Each scored query keeps
+    its best candidate (:func:`precision_recall_best_match`); recall counts the
+    scored queries that have a true candidate."""
+    S = np.asarray(S, np.float64)
+    qf = np.asarray(query_frames, np.int64).reshape(-1)
+    df = np.asarray(db_frames, np.int64).reshape(-1)
+    if S.shape != (qf.size, df.size):
+        raise NeurosimError(f"place_recognition: matrix {S.shape} for {qf.size} queries and {df.size} "
+                            f"database frames")
+    vq = np.ones(qf.size, bool) if query_valid is None else np.asarray(query_valid, bool).reshape(-1)
+    vd = np.ones(df.size, bool) if db_valid is None else np.asarray(db_valid, bool).reshape(-1)
+    sim = -S if lower_is_better else S.copy()
+    sim = np.where(np.isfinite(sim), sim, -np.inf)
+    sim = sim[vq][:, vd]
+    G = np.abs(qf[vq][:, None] - df[vd][None, :]) <= tolerance
+    res = {"queries": int(vq.sum()), "database": int(vd.sum()),
+           "queries_with_match": int(G.any(axis=1).sum()) if G.size else 0}
+    if sim.size == 0:
+        return {**res, "recall_at_1": 0.0, "auc": 0.0, "max_f1": 0.0, "recall_at_100p": 0.0,
+                "precision": np.zeros(0), "recall": np.zeros(0)}
+    p, r, _ = precision_recall_best_match(sim, G)
+    return {**res, "recall_at_1": recall_at_k(sim, G, 1), "auc": auc(p, r), "max_f1": max_f1(p, r),
+            "recall_at_100p": recall_at_precision(p, r, 1.0), "precision": p, "recall": r}
+
+
+def image_baselines(query_images, db_images, query_frames=None, db_frames=None, tolerance: int = TOLERANCE,
+                    length: int = SEQUENCE_LENGTH, patch: int = PATCH, dark: float = DARK_MEAN,
+                    db_keep=None) -> dict:
+    """The baselines on the same frames as a model: ``"SAD"`` — each query's
+    patch-normalised image (:func:`patch_normalise`) against every database
+    image by :func:`sad_matrix`; ``"SeqSLAM-L"`` — the same differences summed
+    over centred L-frame sequences (:func:`sequence_difference`, as SeqSLAM);
+    ``"SeqSLAM-L trailing"`` — over the L frames up to the query (causal, as an
+    online model decides). Frames default to 0…n−1; dark frames
+    (:func:`dark_frames`, mean ≤ ``dark`` of 255 on [0, 1] images) are skipped
+    in both sets. ``db_keep`` (indices into the database): only these are
+    candidates, the sequences still run over every database frame (a model
+    that stores a place every N frames, having seen the frames between).
+    Returns {name: :func:`place_recognition` dict} and ``"dark"``: the counts of
+    skipped frames."""
+    qi = np.asarray(query_images, np.float32)
+    di = np.asarray(db_images, np.float32)
+    qf = np.arange(len(qi)) if query_frames is None else np.asarray(query_frames)
+    df = np.arange(len(di)) if db_frames is None else np.asarray(db_frames)
+    vq = ~dark_frames(qi, dark)
+    vd = ~dark_frames(di, dark)
+    keep = np.arange(len(di)) if db_keep is None else np.asarray(db_keep, np.int64)
+    D = sad_matrix(patch_normalise(qi, patch), patch_normalise(di, patch))
+    out = {"SAD": place_recognition(D[:, keep], qf, df[keep], tolerance, vq, vd[keep], lower_is_better=True)}
+    for window, name in (("centred", f"SeqSLAM-{length}"), ("trailing", f"SeqSLAM-{length} trailing")):
+        Dseq = sequence_difference(D, length, vq, vd, window)
+        out[name] = place_recognition(Dseq[:, keep], qf, df[keep], tolerance, vq, vd[keep], lower_is_better=True)
+    out["dark"] = {"queries": int((~vq).sum()), "database": int((~vd[keep]).sum())}
+    return out
+
+
+def summary_row(res: dict) -> dict:
+    """The scalar part of a :func:`place_recognition` dict (for JSON and printing)."""
+    return {k: v for k, v in res.items() if k not in ("precision", "recall")}
+
+
+def format_comparison(rows: dict, title: str = "") -> str:
+    """A table of recall@1, AUC and max F1 of named :func:`place_recognition`
+    results, one per line (model and baselines side by side)."""
+    w = max([len(n) for n in rows] + [6])
+    lines = [title] if title else []
+    lines.append(f"  {'method':{w}s}  recall@1    AUC  max F1  queries")
+    for name, r in rows.items():
+        lines.append(f"  {name:{w}s}  {r['recall_at_1']:8.3f} {r['auc']:6.3f} {r['max_f1']:7.3f}  {r['queries']:7d}")
+    return "\n".join(lines)

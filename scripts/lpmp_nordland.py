@@ -20,16 +20,28 @@ The network is networks/lpmp.yaml with the synthetic robot and camera
 replaced by io.nordland and the front end scaled to the 64×32 frames (the
 variant is written to the output folder as lpmp_nordland.yaml).
 
-    python scripts/lpmp_nordland.py [--out DIR] [--quick] [--every N]
+Beside the result, on the same frames and in one protocol (``neurosim.eval``:
+±2 frames, dark frames — mean ≤ 25 of 255 — skipped as queries and as
+database entries): the single patch-normalised image compared by SAD and the
+10-frame SeqSLAM-style sequence sum, against the same database (the summer
+frames where places were learned; the sequences run over the frames between),
+with the place cells scored the same way (``same_protocol``).
+
+    python scripts/lpmp_nordland.py [--out DIR] [--quick] [--every N] [--range A:B] [--frames N]
+                                    [--data-root DIR]
+
+``--range`` selects frames A:B of each season (default 100: to the end, which
+skips the station; ``--start`` / ``--frames`` as before: the range from
+``--start``, its first N frames; ``--quick``: the first 300).
 """
 from __future__ import annotations
 
-import argparse
 import time
 
 import numpy as np
 import yaml
 
+import data_options as O
 import lpmp_common as C
 from neurosim import eval as ev
 from neurosim.network import build
@@ -86,21 +98,30 @@ def run_season(doc_path, season, rng_frames, learn_every, snap=None, progress=Tr
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = O.Parser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=None, help="output folder (default results/lpmp_nordland/)")
     ap.add_argument("--quick", action="store_true", help="300 frames instead of the whole traverse")
     ap.add_argument("--every", type=int, default=10, help="learn a place every N summer frames")
     ap.add_argument("--fov", type=float, default=60.0, help="horizontal field of view of the cab camera [deg]")
-    ap.add_argument("--start", type=int, default=100, help="first frame index (skips the station)")
-    ap.add_argument("--frames", type=int, default=None, help="number of frames (default: to the end)")
+    ap.add_argument("--start", type=int, default=100, help="first frame index without --range (skips the station)")
+    ap.add_argument("--frames", type=int, default=None, help="the first N frames of the range (default: all)")
+    O.add_range(ap, "frames of each season", None)
+    O.add_data_root(ap)
     ap.add_argument("--set", nargs="*", default=[], metavar="K=V",
                     help="network parameters of the variant, e.g. rt=0.6 rho_l=1.0")
     args = ap.parse_args(argv)
+    if args.frames is not None and args.frames < 1:
+        raise O.UsageError(f"--frames {args.frames}: expected at least 1")
+    if args.every < 1:
+        raise O.UsageError(f"--every {args.every}: expected at least 1")
+    O.use_data_root(args.data_root)
+    n_total = min(O.nordland_count("summer"), O.nordland_count("winter"))
+    rng_frames = O.parse_range(args.range if args.range is not None else f"{args.start}:", n_total,
+                               option="--range" if args.range is not None else "--start")
+    rng_frames = O.first(rng_frames, args.frames or (300 if args.quick else None))
+    n = rng_frames[1] - rng_frames[0]
     out = C.out_dir(args.out, __file__)
     t0 = time.perf_counter()
-    n_total = 1788
-    n = args.frames or (300 if args.quick else n_total - args.start)
-    rng_frames = (args.start, args.start + n)
     doc = nordland_network(out / "lpmp_nordland.yaml", args.fov, args.fov / 2)
     cap = n // args.every + 8
     doc["params"].update({"width": 64, "height": 32, "alpha": 1.0, "dog_sigma1": 1.0, "dog_sigma2": 2.0,
@@ -124,6 +145,13 @@ def main(argv=None):
     r1 = ev.recall_at_k(S, G, 1)
     nearest = np.argmin(np.abs(q[:, None] - place_frames[None, :]), axis=1)
     lit = S.max(axis=1) > 0
+    # the baselines and the place cells in one protocol, on the same frames and database
+    _, imgs_s = O.nordland_images("summer", rng_frames)
+    _, imgs_w = O.nordland_images("winter", rng_frames)
+    base = ev.image_baselines(imgs_w, imgs_s, db_keep=place_frames)
+    dark = base.pop("dark")
+    same = ev.place_recognition(S, q, place_frames, 2, ~ev.dark_frames(imgs_w), ~ev.dark_frames(imgs_s)[place_frames])
+    table = {**base, f"LPMP (a place every {args.every} frames)": same}
     res = {"frames": n, "range": list(rng_frames), "every": args.every, "fov_deg": args.fov,
            "places_learned": n_places, "landmarks": counts["pr"], "triplets": counts["prph"],
            "recall_at_1_pm2": r1, "pr_auc": ev.auc(P, R), "max_f1": ev.max_f1(P, R),
@@ -132,6 +160,11 @@ def main(argv=None):
            "chance_recall_at_1": 1.0 / max(n_places, 1),
            "settings": {k: doc["params"][k] for k in ("rt", "rho_l", "n_points", "competition", "interpretations",
                                                          "view", "radius", "rho1", "rho2", "diffusion")},
+           "same_protocol": ev.summary_row(same),
+           "baselines": {k: ev.summary_row(v) for k, v in base.items()},
+           "protocol": {"database": f"summer frames of the learned places (every {args.every})",
+                        "queries": "winter", "tolerance_frames": 2, "dark_mean_max": ev.DARK_MEAN,
+                        "dark_skipped": dark},
            "seconds": time.perf_counter() - t0, "quick": args.quick}
     C.write_json(out / "results.json", {"summary": res, "precision": P[::max(1, len(P) // 500)],
                                         "recall": R[::max(1, len(R) // 500)]})
@@ -151,9 +184,12 @@ def main(argv=None):
     f.savefig(out / "nordland_pr.png", dpi=110)
     plt.close(f)
     print("summary:", res)
+    print(ev.format_comparison(table, f"Nordland frames {rng_frames[0]}:{rng_frames[1]}, summer database (the "
+                                      f"{n_places} learned places), winter queries, ±2 frames, dark frames "
+                                      f"skipped (model and baselines, one protocol):"))
     print("wrote", out)
     return res
 
 
 if __name__ == "__main__":
-    main()
+    O.run_main(main)

@@ -22,8 +22,10 @@ three experiments, each in its own module.
 
 Every run writes ``results.json`` and PNG figures into ``--out`` (default
 ``results/mcn_eval/<dataset>``); options after the dataset's are passed to its
-module (``python scripts/mcn_eval.py --dataset nordland -- --help`` lists them).
-``--quick`` runs each dataset in under 3 minutes.
+module (``python scripts/mcn_eval.py --dataset nordland -- --help`` lists them):
+``--range A:B`` (frames, or odometry rows), ``--data-root DIR``, and for
+tuc-corridor ``--environment Corridor|Lecture_Hall``. ``--quick`` runs each
+dataset in under 3 minutes.
 """
 from __future__ import annotations
 
@@ -35,13 +37,14 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import data_options as O  # noqa: E402
 from mcn_common import ROOT  # noqa: E402
 
 MODULES = {"nordland": "mcn_nordland", "world-corridor": "mcn_world_corridor", "tuc-corridor": "mcn_tuc_corridor"}
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = O.Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--dataset", required=True, choices=sorted(MODULES), help="which experiment")
     ap.add_argument("--quick", action="store_true", help="a short run (under 3 minutes)")
     ap.add_argument("--out", default=None, help="output folder (default results/mcn_eval/<dataset>)")
@@ -51,9 +54,10 @@ def main(argv=None):
     out = Path(a.out) if a.out else ROOT / "results" / "mcn_eval" / a.dataset
     module = importlib.import_module(MODULES[a.dataset])
     t0 = time.perf_counter()
-    module.main([str(out)] + (["--quick"] if a.quick else []) + rest)
+    res = module.main([str(out)] + (["--quick"] if a.quick else []) + rest)
     print(f"{a.dataset}: {time.perf_counter() - t0:.1f} s, results in {out}", file=sys.stderr)
+    return res
 
 
 if __name__ == "__main__":
-    main()
+    O.run_main(main)

@@ -15,6 +15,11 @@ trajectory (consecutive decoded positions unwrapped), plus plain dead
 reckoning of the same odometry.
 
     python scripts/mcn_tuc_corridor.py [OUT] [--quick] [--every N] [--energy E]
+                                       [--environment Corridor|Lecture_Hall] [--range A:B] [--data-root DIR]
+
+``--environment`` picks the TUC recording (its two files must be in the data
+root: a one-line error naming them otherwise), ``--range`` its odometry rows
+A:B (default: all; ``--quick``: the first 4,000 of the range).
 """
 from __future__ import annotations
 
@@ -24,19 +29,22 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from mcn_common import out_dir, run_collect, write_results, ROOT
+import data_options as O
+from mcn_common import out_dir, run_collect, write_results
 from groups.entorhinal.attractor import GridCellNetwork
 
 SPEC = """network: tuc_source
 groups:
-  log: {type: io.tuc_log, params: {environment: Corridor, every: EVERY, range: RANGE}}
+  log: {type: io.tuc_log, params: {environment: ENVIRONMENT, every: EVERY, range: RANGE}}
 links: []
 """
 
 
-def load(every, n_rows, d):
+def load(every, rng, d, environment="Corridor"):
+    """The log's outputs over rows rng = (A, B) (None: all of it)."""
     p = d / "tuc_source.yaml"
-    p.write_text(SPEC.replace("EVERY", str(every)).replace("RANGE", "null" if n_rows is None else f"[0, {n_rows}]"))
+    p.write_text(SPEC.replace("ENVIRONMENT", environment).replace("EVERY", str(every))
+                 .replace("RANGE", "null" if rng is None else f"[{rng[0]}, {rng[1]}]"))
     net, got = run_collect(p, {}, {"delta": "log.delta", "pose": "log.pose", "loops": "log.loops",
                                    "n": "log.n_loops", "t": "log.timestamp"}, None, desc="read log")
     net.close()
@@ -70,7 +78,7 @@ def run_gcn(data, mode, energy, radius=5.0):
         g.run_dynamics()
         codes.append(g.code_indices(10.0))
         dec[k] = g.decode()
-    return dec, injected
+    return dec, injected, {"kept_strongest": g.kept_strongest, "reseeds": g.reseeds}
 
 
 def errors(dec, gt):
@@ -92,27 +100,36 @@ def dead_reckoning(delta, gt):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = O.Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("out", nargs="?", default=None)
-    ap.add_argument("--quick", action="store_true", help="the first 4,000 odometry rows")
+    ap.add_argument("--quick", action="store_true", help="the first 4,000 odometry rows of the range")
     ap.add_argument("--every", type=int, default=1, help="use every N-th odometry row (10 Hz / N)")
     ap.add_argument("--energy", type=float, default=0.01, help="energy per code cell and unit similarity")
+    O.add_environment(ap)
+    O.add_range(ap, "odometry rows of the log")
+    O.add_data_root(ap)
     a = ap.parse_args(argv)
+    if a.every < 1:
+        raise O.UsageError(f"--every {a.every}: expected at least 1")
+    O.use_data_root(a.data_root)
+    O.tuc_files(a.environment)
+    rng = O.first(O.parse_range(a.range, O.tuc_rows(a.environment), "odometry rows"), 4000 if a.quick else None)
     d = out_dir(a.out, __file__)
-    data = load(a.every, 4000 if a.quick else None, d)
+    data = load(a.every, rng, d, a.environment)
     gt = data["pose"]
-    res = {"steps": int(len(gt)), "every": a.every, "energy": a.energy, "quick": a.quick,
-           "proposals": int(data["n"].sum()), "runs": {}}
+    res = {"environment": a.environment, "range": list(rng), "steps": int(len(gt)), "every": a.every,
+           "energy": a.energy, "quick": a.quick, "proposals": int(data["n"].sum()), "runs": {}}
     dr = dead_reckoning(data["delta"], gt)
     e_dr = np.hypot(*(dr - gt[:, :2]).T)
     res["dead_reckoning"] = {"final_m": float(e_dr[-1]), "mean_m": float(e_dr.mean()), "max_m": float(e_dr.max())}
     curves = {}
     for mode in ("none", "all", "true"):
         t0 = time.perf_counter()
-        dec, injected = run_gcn(data, mode, a.energy)
+        dec, injected, collapses = run_gcn(data, mode, a.energy)
         secs = time.perf_counter() - t0
         wrapped, tracked, track = errors(dec, gt)
         res["runs"][mode] = {"injections": injected, "ms_per_step": 1e3 * secs / len(gt),
+                             "gcn_collapses": collapses,
                              "wrapped_error_mean_m": float(wrapped.mean()),
                              "wrapped_error_median_m": float(np.median(wrapped)),
                              "wrapped_error_final_m": float(wrapped[-1]),
@@ -123,6 +140,7 @@ def main(argv=None):
         curves[mode] = (wrapped, tracked, track)
     _plot(curves, gt, dr, e_dr, data["t"].ravel(), d)
     write_results(d, res)
+    return res
 
 
 def _plot(curves, gt, dr, e_dr, t, d):
@@ -156,4 +174,4 @@ def _plot(curves, gt, dr, e_dr, t, d):
 
 
 if __name__ == "__main__":
-    main()
+    O.run_main(main)

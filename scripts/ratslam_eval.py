@@ -1,9 +1,15 @@
 """RatSLAM vs PCNN–RatSLAM (../shared/papers/004_2e60a4223700f367.txt, Table 1 metrics
 and the template-activity / experience-map figures) on real and synthetic data.
 
-    python scripts/ratslam_eval.py --dataset nordland [--quick] [--out DIR]
+    python scripts/ratslam_eval.py --dataset nordland [--quick] [--range A:B] [--out DIR] [--data-root DIR]
     python scripts/ratslam_eval.py --dataset world-night [--quick]
-    python scripts/ratslam_eval.py --dataset tuc-corridor [--quick]
+    python scripts/ratslam_eval.py --dataset tuc-corridor [--quick] [--environment Corridor|Lecture_Hall]
+                                   [--range A:B] [--data-root DIR]
+
+``--range`` selects Nordland frames A:B of each season (default: all; ``--quick``:
+the first 300 of the range) or TUC odometry rows (default: all; ``--quick``:
+the first 6,000 of the range); ``--environment`` the TUC recording (its two
+files must be in the data root: a one-line error naming them otherwise).
 
 - nordland: networks/ratslam.yaml and networks/pcnn_ratslam.yaml on the summer
   traverse, then (state carried over, no odometry between the two: a kidnap)
@@ -13,7 +19,11 @@ and the template-activity / experience-map figures) on real and synthetic data.
   frame has its summer place). Relocalisation time: winter frames until the
   current experience is a summer experience within ±2 frames. Also the
   threshold-free ``place_recognition`` recall@1 (each winter frame's nearest
-  summer frame by the view cells' d, a hit within ±2 frames).
+  summer frame by the view cells' d, a hit within ±2 frames). Beside it, on
+  the same frames and in one protocol (``neurosim.eval``: ±2 frames, dark
+  frames — mean ≤ 25 of 255 — skipped as queries and as database entries): the
+  single patch-normalised image compared by SAD, the 10-frame SeqSLAM-style
+  sequence sum, and the templates' d scored the same way (``same_protocol``).
 - world-night: the campus loop driven three times in the synthetic world with
   dim, fluctuating light and shot/read noise; laps 2–3 are scored with the
   exact poses (TP: the matched template was created within ``radius`` m).
@@ -26,10 +36,8 @@ Writes ``results.json`` and PNG figures into the output folder (default
 """
 from __future__ import annotations
 
-import argparse
 import copy
 import json
-import math
 import sys
 import time
 from pathlib import Path
@@ -40,8 +48,10 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import data_options as O  # noqa: E402
 from neurosim import EndOfData  # noqa: E402
-from neurosim.eval import align_2d, trajectory_error  # noqa: E402
+from neurosim import eval as ev  # noqa: E402
+from neurosim.eval import trajectory_error  # noqa: E402
 from neurosim.network import build  # noqa: E402
 from neurosim.spec import load_spec  # noqa: E402
 
@@ -162,15 +172,19 @@ def recall_at_1(summer, winter, f_summer, f_winter, tol: int, shift: int, step: 
     d = np.full(n, NOT_COMPARED, np.float32)
     cand = np.zeros(n + 4, np.int64)
     hits = []
-    for k, w in enumerate(np.asarray(winter, np.float32)):
+    W = np.asarray(winter, np.float32)
+    Dm = np.zeros((len(W), n))
+    for k, w in enumerate(W):
         w = np.ascontiguousarray(w.reshape(ny, nx))
         shifted_views(w, shift, step, False, V)
         b, _, _ = match_kernel(T, np.zeros(n, np.float32), n, V, n_off, ny * step, V.shape[1], 0.0, False, 0.0,
                                cand, d)
         hits.append(abs(int(f_summer[b]) - int(f_winter[k])) <= tol)
+        Dm[k] = d
     hits = np.array(hits, bool)
     return {"recall_at_1": float(hits.mean()) if len(hits) else 0.0, "frames": int(len(hits)),
-            "chance": float(min(1.0, (2 * tol / max(1, np.median(np.diff(np.sort(f_summer)))) + 1) / max(1, n)))}
+            "chance": float(min(1.0, (2 * tol / max(1, np.median(np.diff(np.sort(f_summer)))) + 1) / max(1, n))),
+            "differences": Dm}
 
 
 def compare_sweeps(sweeps: dict) -> dict:
@@ -270,9 +284,25 @@ def plot_metrics(path: Path, results: dict, title: str):
 
 
 # ---------------------------------------------------------------- nordland
-def eval_nordland(out: Path, quick: bool) -> dict:
-    frames = [0, 300] if quick else None
+def nordland_baselines(rng) -> tuple[dict, dict]:
+    """SAD and SeqSLAM-style baselines on frames A:B (summer database, winter
+    queries, frame numbers ±20 s = ±2 frames), and the dark masks."""
+    f_s, imgs_s = O.nordland_images("summer", rng)
+    f_w, imgs_w = O.nordland_images("winter", rng)
+    base = ev.image_baselines(imgs_w, imgs_s, f_w, f_s, tolerance=20)
+    return base, {"summer": f_s, "winter": f_w, "valid_summer": ~ev.dark_frames(imgs_s),
+                  "valid_winter": ~ev.dark_frames(imgs_w)}
+
+
+def eval_nordland(out: Path, quick: bool, rng=None) -> dict:
+    if rng is None:
+        rng = (0, min(O.nordland_count("summer"), O.nordland_count("winter")))
+    rng = O.first(rng, 300 if quick else None)
+    frames = list(rng)
     results, sweeps = {}, {}
+    base, masks = nordland_baselines(rng)
+    dark = base.pop("dark")
+    table = dict(base)
     for name, path in NETWORKS.items():
         over = {"range": frames}
         nets, traces = {}, {}
@@ -308,6 +338,13 @@ def eval_nordland(out: Path, quick: bool) -> dict:
         sweep_s = time.perf_counter() - t_sw
         r_at_1 = recall_at_1(s["template.out"], w["template.out"], s["camera.frame"], w["camera.frame"], tol,
                              int(vp.shift), int(vp.step))
+        Dm = r_at_1.pop("differences")
+        if not (np.array_equal(s["camera.frame"], masks["summer"]) and np.array_equal(w["camera.frame"], masks["winter"])):
+            raise RuntimeError("the traced frames are not the frames of the baselines")
+        same = ev.place_recognition(Dm, w["camera.frame"], s["camera.frame"], tol, masks["valid_winter"],
+                                    masks["valid_summer"], lower_is_better=True)
+        table[f"{name} templates (d)"] = same
+        r_at_1["same_protocol"] = ev.summary_row(same)
         own = [r for r in sweeps[name] if abs(r["threshold"] - vp.threshold) < 1e-12]
         sweep_consistent = bool(own) and all(own[0][k] == scored[k] for k in ("tp", "fp", "fn"))
         summer_matches = int(np.sum(~s["view.new"].astype(bool)))
@@ -354,7 +391,13 @@ def eval_nordland(out: Path, quick: bool) -> dict:
             print(f"{name:13s} σ_th={r['threshold']:.3f}  TP {r['tp']:4d}  FP {r['fp']:4d}  FN {r['fn']:4d}  "
                   f"P {r['precision']:.3f}  R {r['recall']:.3f}  F1 {r['f1']:.3f}  "
                   f"(FP to winter templates {r['fp_to_winter_templates']})", flush=True)
-    return {"dataset": "nordland", "frames": frames or "all", "tolerance_frames": 2, "networks": results,
+    print(ev.format_comparison(table, f"Nordland frames {rng[0]}:{rng[1]}, summer database, winter queries, "
+                                      f"±2 frames, dark frames skipped (templates and baselines, one protocol):"),
+          flush=True)
+    return {"dataset": "nordland", "frames": frames, "tolerance_frames": 2, "networks": results,
+            "baselines": {k: ev.summary_row(v) for k, v in base.items()},
+            "protocol": {"database": "summer", "queries": "winter", "tolerance_frames": 2,
+                         "dark_mean_max": ev.DARK_MEAN, "dark_skipped": dark},
             "threshold_sweep": {"thresholds": list(SWEEP), "note": "view cells re-run on each network's recorded "
                                 "templates (summer then winter); the pose cells and map do not affect matches",
                                 "networks": sweeps, "pcnn_vs_plain": compare_sweeps(sweeps)}}
@@ -442,13 +485,14 @@ def eval_world_night(out: Path, quick: bool, radius: float = 1.0) -> dict:
 
 
 # ------------------------------------------------------------ tuc-corridor
-def _tuc_spec(out: Path, quick: bool, threshold: float, label: str) -> Path:
+def _tuc_spec(out: Path, rng, threshold: float, label: str, environment: str = "Corridor") -> Path:
     base = yaml.safe_load(NETWORKS["ratslam"].read_text())
     p = base["params"]
     doc = {"schema_version": 1, "network": f"ratslam_tuc_{label}",
-           "doc": "RatSLAM back end on the TUC corridor odometry with the recorded loop proposals",
+           "doc": f"RatSLAM back end on the TUC {environment} odometry with the recorded loop proposals",
            "groups": {
-               "log": {"type": "io.tuc_log", "params": {"every": 5, **({"range": [0, 6000]} if quick else {})}},
+               "log": {"type": "io.tuc_log", "params": {"every": 5, "environment": environment,
+                                                        "range": list(rng)}},
                "view": {"type": "ratslam.external_view_cells", "size": 10000,
                         "params": {"threshold": threshold, "gap": 20}},
                "pose": {"type": "ratslam.pose_cells", "params": {
@@ -469,10 +513,14 @@ def _tuc_spec(out: Path, quick: bool, threshold: float, label: str) -> Path:
     return path
 
 
-def eval_tuc(out: Path, quick: bool, threshold: float = 0.0) -> dict:
+def eval_tuc(out: Path, quick: bool, threshold: float = 0.0, environment: str = "Corridor", rng=None) -> dict:
+    O.tuc_files(environment)
+    if rng is None:
+        rng = (0, O.tuc_rows(environment))
+    rng = O.first(rng, 6000 if quick else None)
     results = {}
     for label, thr in (("with_loops", threshold), ("without_loops", 2.0)):
-        net = build(load_spec(_tuc_spec(out, quick, thr, label)), seed=0)
+        net = build(load_spec(_tuc_spec(out, rng, thr, label, environment)), seed=0)
         tr = run_net(net, None, f"tuc {label}", extra=[("log", "pose")])
         gt = tr["log.pose"][:, :2]
         m = net.groups["map"].map()
@@ -481,23 +529,42 @@ def eval_tuc(out: Path, quick: bool, threshold: float = 0.0) -> dict:
                           "loop_closures": int(np.sum(tr["map.action"] == 2)),
                           "view_matches": int(np.sum(~tr["view.new"].astype(bool))),
                           "steps": tr["steps"], "steps_per_s": tr["steps"] / tr["seconds"]}
-        plot_run(out / f"tuc_{label}.png", f"TUC corridor {label}", [tr], gt, m)
+        plot_run(out / f"tuc_{label}.png", f"TUC {environment} {label}", [tr], gt, m)
         print(label, json.dumps(results[label]["ate_m"]), flush=True)
-    return {"dataset": "tuc-corridor", "every": 5, "proposal_threshold": threshold, "runs": results}
+    return {"dataset": "tuc-corridor", "environment": environment, "range": list(rng), "every": 5,
+            "proposal_threshold": threshold, "runs": results}
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = O.Parser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--dataset", choices=("nordland", "world-night", "tuc-corridor"), default="nordland")
     ap.add_argument("--out", type=Path, default=None, help="output folder (default results/ratslam_eval/<dataset>)")
-    ap.add_argument("--quick", action="store_true", help="a short run (300 Nordland frames, coarse world, "
-                                                          "1/4 of TUC)")
+    ap.add_argument("--quick", action="store_true", help="a short run (the first 300 Nordland frames of the "
+                                                          "range, coarse world, the first 6,000 TUC rows)")
+    O.add_range(ap, "Nordland frames of each season, or TUC odometry rows")
+    O.add_environment(ap)
+    O.add_data_root(ap)
     a = ap.parse_args(argv)
+    if a.dataset == "world-night" and a.range is not None:
+        raise O.UsageError("--range: the world-night run is synthetic (campus loop driven three times); "
+                           "--range applies to nordland and tuc-corridor")
+    if a.dataset != "world-night":
+        O.use_data_root(a.data_root)
     out = a.out or ROOT / "results" / "ratslam_eval" / a.dataset
-    out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    fn = {"nordland": eval_nordland, "world-night": eval_world_night, "tuc-corridor": eval_tuc}[a.dataset]
-    res = fn(out, a.quick)
+    if a.dataset == "nordland":
+        n = min(O.nordland_count("summer"), O.nordland_count("winter"))
+        rng = O.parse_range(a.range, n)
+        out.mkdir(parents=True, exist_ok=True)
+        res = eval_nordland(out, a.quick, rng)
+    elif a.dataset == "tuc-corridor":
+        O.tuc_files(a.environment)
+        rng = O.parse_range(a.range, O.tuc_rows(a.environment), "odometry rows")
+        out.mkdir(parents=True, exist_ok=True)
+        res = eval_tuc(out, a.quick, environment=a.environment, rng=rng)
+    else:
+        out.mkdir(parents=True, exist_ok=True)
+        res = eval_world_night(out, a.quick)
     res["quick"] = a.quick
     res["wall_s"] = round(time.perf_counter() - t0, 1)
     (out / "results.json").write_text(json.dumps(res, indent=2, default=float))
@@ -506,4 +573,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    O.run_main(main)

@@ -12,8 +12,18 @@ runAttractorDynamics():
     b = K_e ⊛ a                        (local excitation, σ_e = 0.001 cell: the identity)
     a = [b − λ · (K_i ⊛ b)]⁺           (inhibition, σ_i = (7, 7, 2.5) cells)
     a ← a / Σa;  a_c ← 0 where a_c < 0.001;  a ← a / Σa
+    no a_c ≥ 0.001:  a ← δ_c*, c* = argmax_c a_c      (ours: the strongest cell is kept)
+    a ≡ 0 (nothing positive):  a ← packet of mass 1 at the anchor (ours: re-seed)
 K_e and K_i are Gaussians on the torus (wrapped distances) normalised to sum 1.
 The paper gives the widths, not the gain of the inhibition: λ is ours (default 1).
+Nor does it say what happens when the cut-off leaves no cell, which it does
+when more energy than the packet's is injected over more than 1/cutoff
+scattered cells (the minicolumns' eq. 3 on Nordland frames can: the decoded
+pose was then NaN, issue 19). Our rule keeps the
+strongest cell — the limit of the cut-off, and the single peak the paper's
+dynamics aim at ("to form a stable single activation peak", section IV-B) —
+and, when nothing is positive at all, re-seeds at the anchor: the last decoded
+pose moved by the motion since (:class:`GridCellNetwork`).
 
 Two paths give the same numbers (tested): a *sparse* one that works on the
 list of cells with non-zero activity only (inhibition evaluated at the active
@@ -459,7 +469,7 @@ def compressed_cost(touched, n_t, nx, ny, nt, pos, wx, wy, wt, ox, oy, ot):
 
 @njit(nogil=True, cache=True)
 def inhibit_normalise_sparse(buf, mark, touched, n_t, nx, ny, nt, kx, ky, kt, lam, cutoff,
-                             act, idx, pos, wx, wy, wt, ox, oy, ot, mx, my, mt):
+                             act, idx, pos, wx, wy, wt, ox, oy, ot, mx, my, mt, kept):
     """a = [b − λ K_i ⊛ b]⁺ at the touched cells, then normalise to 1, cut off
     below ``cutoff``, renormalise; writes act (dense) and idx, clears buf and mark;
     returns the number of active cells.
@@ -511,11 +521,20 @@ def inhibit_normalise_sparse(buf, mark, touched, n_t, nx, ny, nt, kx, ky, kt, la
             v = 0.0
         act[cell] = v
         total += v
-    return _normalise_cut(act, touched, n_t, total, cutoff, idx)
+    return _normalise_cut(act, touched, n_t, total, cutoff, idx, kept)
 
 
 @njit(nogil=True, cache=True)
-def _normalise_cut(act, cells, n, total, cutoff, idx):
+def _normalise_cut(act, cells, n, total, cutoff, idx, kept):
+    """a ← a/Σa; a_c < cutoff → 0; a ← a/Σa over the listed cells; returns the
+    active count (cells listed in idx).
+
+    When no cell keeps the cut-off share but some activity is positive (it is
+    spread over more than 1/cutoff cells), the strongest cell alone is kept, with
+    activity 1 — the limit of the cut-off (the cells at or above the largest
+    share are kept), where the paper's rule would leave the network empty — and
+    ``kept[0]`` is incremented. Ties: the lowest cell index. Returns 0 only when
+    no activity is positive."""
     if total <= 0.0:
         for k in range(n):
             act[cells[k]] = 0.0
@@ -523,9 +542,14 @@ def _normalise_cut(act, cells, n, total, cutoff, idx):
     inv = 1.0 / total
     total2 = 0.0
     n_act = 0
+    best = -1
+    best_v = 0.0
     for k in range(n):
         c = cells[k]
         a = act[c] * inv
+        if a > best_v or (a == best_v and c < best):
+            best_v = a
+            best = c
         if a < cutoff:
             a = 0.0
         act[c] = a
@@ -537,6 +561,11 @@ def _normalise_cut(act, cells, n, total, cutoff, idx):
         inv2 = 1.0 / total2
         for k in range(n_act):
             act[idx[k]] *= inv2
+    elif best >= 0:
+        act[best] = 1.0
+        idx[0] = best
+        n_act = 1
+        kept[0] += 1
     return n_act
 
 
@@ -581,8 +610,12 @@ def dynamics_reference(b3, kernels: Kernels, lam: float, cutoff: float) -> np.nd
     if a.sum() <= 0:
         return np.zeros_like(a)
     a /= a.sum()
+    if not (a >= cutoff).any():         # no cell keeps the cut-off share: the strongest alone
+        out = np.zeros_like(a)
+        out.flat[int(np.argmax(a))] = 1.0
+        return out
     a[a < cutoff] = 0.0
-    return a / a.sum() if a.sum() > 0 else a
+    return a / a.sum()
 
 
 @njit(nogil=True, cache=True)
@@ -649,7 +682,18 @@ class GridCellNetwork:
     the binary encoding ``code_indices`` (top t_GCN % of the active cells).
 
     State: the dense activity ``act`` (flat float32, N_x·N_y·N_θ) and the list of
-    its non-zero cells ``idx[:n_act]``."""
+    its non-zero cells ``idx[:n_act]``.
+
+    The activity never vanishes (the paper is silent on it; our choice): when
+    the cut-off would zero every cell (the activity spread over more than
+    1/cutoff cells, e.g. by an injection of more energy than the packet's over
+    thousands of scattered cells), the strongest cell is kept with activity 1
+    (:func:`_normalise_cut`; counted in ``kept_strongest``); when nothing is
+    positive at all (every cell inhibited: a flat activity, or λ·K_i(0) ≥ 1),
+    one packet of mass 1 is re-seeded at the *anchor* — the last decoded pose
+    (:meth:`decode`, or the ``reset`` cell) moved by the motion since, i.e. path
+    integration of the last estimate, as the decoded pose would have moved
+    (counted in ``reseeds``)."""
 
     def __init__(self, shape=(100, 100, 18), cell_size=(0.5, 0.5), sigma_exc=(0.001, 0.001, 0.001),
                  sigma_inh=(7.0, 7.0, 2.5), inhibition=1.0, cutoff=0.001, sparse_max=2_000_000,
@@ -693,10 +737,21 @@ class GridCellNetwork:
         self._all_x = np.arange(self.shape[0], dtype=np.int64)
         self._all_y = np.arange(self.shape[1], dtype=np.int64)
         self.last_path = "sparse"
+        self._kept = np.zeros(1, np.int64)
+        #: (i, j, l) fractional cell of the last decoded pose moved by the motion since
+        self.anchor = (0.0, 0.0, 0.0)
+        #: times no activity was positive and a packet was re-seeded at the anchor
+        self.reseeds = 0
 
     # ---------------------------------------------------------------- api
+    @property
+    def kept_strongest(self) -> int:
+        """Times the cut-off would have zeroed every cell and the strongest was kept."""
+        return int(self._kept[0])
+
     def reset(self, cell=(0.0, 0.0, 0.0)):
         """One packet of mass 1 at the (fractional) cell (i, j, l), split trilinearly."""
+        self.anchor = tuple(float(c) % n for c, n in zip(cell, self.shape))
         self.act[self.idx[:self.n_act]] = 0.0
         self.n_act = 0
         c0 = np.zeros(1, np.int64)
@@ -725,9 +780,20 @@ class GridCellNetwork:
         """Shift the activity by a robot-frame motion (x′, y′ m, θ′ rad) into the
         work buffer (call :meth:`run_dynamics` or :meth:`step` to settle)."""
         dxs, dys, dl = layer_shifts(x, y, theta, self.shape[2], *self.cell_size)
+        self._move_anchor(x, y, theta)
         self._n_touched = move_scatter(self.act, self.idx, self.n_act, *self.shape, dxs, dys, float(dl),
                                        self._buf, self._mark, self._touched, self._n_touched)
         self.n_act = 0
+
+    def _move_anchor(self, x, y, theta):
+        """The anchor moves as a packet in its (fractional) layer would: by the
+        robot-frame translation turned by that layer's orientation, then by the turn."""
+        i, j, l = self.anchor
+        nx, ny, nt = self.shape
+        phi = l * 2.0 * math.pi / nt
+        self.anchor = ((i + (x * math.cos(phi) - y * math.sin(phi)) / self.cell_size[0]) % nx,
+                       (j + (x * math.sin(phi) + y * math.cos(phi)) / self.cell_size[1]) % ny,
+                       (l + theta / (2.0 * math.pi / nt)) % nt)
 
     def _ensure_in_buffer(self):
         if self.n_act:      # state not yet moved into the buffer: a zero move does it
@@ -752,12 +818,18 @@ class GridCellNetwork:
     def run_dynamics(self):
         """runAttractorDynamics(): excitation, inhibition, normalisation, cut-off."""
         self._ensure_in_buffer()
-        nx, ny, nt = self.shape
         n_t = self._n_touched
         self._n_touched = 0
         if n_t == 0:
             self.n_act = 0
-            return
+        else:
+            self._settle(n_t)
+        if self.n_act == 0:             # nothing positive: re-seed at the anchor (class docstring)
+            self.reseeds += 1
+            self.reset(self.anchor)
+
+    def _settle(self, n_t):
+        nx, ny, nt = self.shape
         k = self.k
         buf, mark, touched = self._buf, self._mark, self._touched
         if not k.identity_exc and n_t * int(np.prod(2 * k.exc_radius + 1)) <= self.sparse_max:
@@ -770,7 +842,7 @@ class GridCellNetwork:
             self.last_path = "sparse"
             self.n_act = inhibit_normalise_sparse(buf, mark, touched, n_t, nx, ny, nt, *k.inh, self.lam,
                                                   self.cutoff, self.act, self.idx, self._pos,
-                                                  *self._where, *self._occ, mx, my, mt)
+                                                  *self._where, *self._occ, mx, my, mt, self._kept)
         else:
             self.last_path = "dense"
             self.n_act = self._dense(buf, mark, touched, n_t)
@@ -789,7 +861,7 @@ class GridCellNetwork:
         f *= k.fft_inh
         inh = _fft().irfftn(f, s=self.shape, overwrite_x=True, workers=1)
         n, total = rectify_dense(b3.reshape(-1), inh.reshape(-1), self.lam, self.act, self._touched2)
-        return _normalise_cut(self.act, self._touched2, n, total, self.cutoff, self.idx)
+        return _normalise_cut(self.act, self._touched2, n, total, self.cutoff, self.idx, self._kept)
 
     def _dense_separable(self, buf, mark, touched, n_t):
         k = self.k
@@ -808,7 +880,7 @@ class GridCellNetwork:
         separable_convolve(b3, occ_x, n_ox, occ_y, n_oy, f.fwd_x, f.back_x, f.fwd_y, f.back_y, f.circ_t,
                            work, out)
         n, total = rectify_subgrid(b3, out, occ_x, n_ox, occ_y, n_oy, self.lam, self.act, self._touched2)
-        return _normalise_cut(self.act, self._touched2, n, total, self.cutoff, self.idx)
+        return _normalise_cut(self.act, self._touched2, n, total, self.cutoff, self.idx, self._kept)
 
     def step(self, motion=None, energy=None):
         """move (if ``motion`` = (x′, y′, θ′)) → inject (dense ``energy``) → dynamics."""
@@ -833,10 +905,14 @@ class GridCellNetwork:
         return out
 
     def decode(self, window: int = 8) -> np.ndarray:
-        """(x m, y m, θ rad) of the strongest packet, wrapped in the network's frame."""
+        """(x m, y m, θ rad) of the strongest packet, wrapped in the network's frame;
+        it becomes the anchor. An empty network (only before its first step, if its
+        state was set so) reads the anchor: never NaN."""
         i, j, l = decode_pose(self.act, self.idx, self.n_act, *self.shape, window)
         if i < 0:
-            return np.full(3, np.nan)
+            i, j, l = self.anchor
+        else:
+            self.anchor = (float(i), float(j), float(l))
         return np.array([i * self.cell_size[0], j * self.cell_size[1], l * 2 * np.pi / self.shape[2]])
 
     def connection_bytes(self) -> int:

@@ -2,13 +2,15 @@
 ``../shared/papers/003_f315cfbc06222fac.txt`` section IV-B and V-A, as a group."""
 from __future__ import annotations
 
-import math
+import logging
 
 import numpy as np
 
 from neurosim import BuildError, Group, Input, Output, Param, Port, register_group
 
 from .attractor import GridCellNetwork
+
+log = logging.getLogger(__name__)
 
 
 @register_group("entorhinal.grid_cells")
@@ -19,6 +21,7 @@ class GridCells(Group):
         (x′ cos φ_l − y′ sin φ_l, x′ sin φ_l + y′ cos φ_l) / cell size, then all layers by θ′ / (360°/N_θ)
     injectEnergy(e, m): a_m ← a_m + e   (the ``energy`` role, e.g. eq. 3 of the minicolumns)
     runAttractorDynamics(): b = K_e ⊛ a;  a = [b − λ K_i ⊛ b]⁺;  a ← a/Σa;  a_c < 0.001 → 0;  a ← a/Σa
+        no a_c ≥ 0.001 → a = δ_c*, c* = argmax a (ours);  a ≡ 0 → one packet at the anchor (ours)
     binary code (sec. V-A): I_GCN,m = 1 for the t_GCN % most active of the active cells (a_m > 0)
 
     ``../shared/papers/003_f315cfbc06222fac.txt`` section IV-B (100×100×18 cells of
@@ -33,7 +36,17 @@ class GridCells(Group):
 
     Choices (the paper is silent): the inhibition gain λ (default 1, both kernels
     normalised to sum 1); fractional shifts split trilinearly between cells (as
-    RatSLAM's pose cells); the network starts with one packet at ``start``.
+    RatSLAM's pose cells); the network starts with one packet at ``start``; the
+    activity never vanishes, so ``pose`` is never NaN: when the cut-off would
+    zero every cell (activity spread over more than 1/cutoff cells, as energy
+    injected over thousands of cells does), the strongest cell is kept with
+    activity 1 — the limit of the paper's cut-off and the "single activation
+    peak" its dynamics form (section IV-B) — and when nothing at all is positive
+    (every cell inhibited), one packet is re-seeded at the last decoded pose
+    moved by the motion since (path integration of the last estimate). Both are
+    counted (``self.net.kept_strongest``, ``self.net.reseeds``) and logged once
+    per group. Without them the network emptied at step 1 664 of the Nordland
+    summer run of MCN-PSIC θ = 0.4 (issue 19) and ``decode`` returned NaN.
     ``motion`` takes (Δs, Δθ) — a unicycle's forward step and turn, e.g.
     ``io.tuc_log.delta`` / ``io.nordland.delta`` — or (x′, y′, θ′); m and rad
     (with ``motion_dt`` > 0, velocities such as ``io.robot.odometry``, times dt).
@@ -96,6 +109,7 @@ class GridCells(Group):
         self.net = GridCellNetwork(self.shape, p.cell_size, p.sigma_exc, p.sigma_inh, p.inhibition,
                                    p.cutoff, p.sparse_work, p.dense_method)
         self.net.reset(p.start)
+        self._reported = False
         self.code_prev = np.zeros(0, np.int64)   # cells set in the outputs (cleared sparsely)
         self.out_prev = np.zeros(0, np.int64)
         return {"out": Port(self.shape, np.float32), "code": Port((n,), np.bool_),
@@ -135,6 +149,7 @@ class GridCells(Group):
         self.net.n_act = n
         self.code_prev = np.asarray(state["code_prev"], np.int64).copy()
         self.out_prev = np.asarray(state["out_prev"], np.int64).copy()
+        self.net.decode(self.p.decode_window)     # the anchor, as the last step's read-out left it
 
     def init(self):
         self._write_outputs()
@@ -151,7 +166,15 @@ class GridCells(Group):
             net.move(*motion)
         for link in self.inputs.get("energy", ()):
             net.inject_dense(link.x)
+        kept, reseeds = net.kept_strongest, net.reseeds
         net.run_dynamics()
+        if (net.kept_strongest != kept or net.reseeds != reseeds) and not self._reported:
+            self._reported = True
+            what = ("no cell kept the cut-off share, so the strongest was kept" if net.reseeds == reseeds
+                    else "no activity was left, so a packet was re-seeded at the last decoded pose")
+            log.warning("group '%s' (entorhinal.grid_cells): step %d: the attractor's activity vanished (%s; "
+                        "reported once, counted in .net.kept_strongest / .net.reseeds)",
+                        self.name, self.step_index, what)
         self._write_outputs()
 
     def _write_outputs(self):

@@ -9,6 +9,8 @@ Figures measured on the staged data (stated here, asserted below):
   position at the same time 115 m (summer, 22.1 km travelled) and 92 m (winter,
   16.2 km); with the 10-s frame steps over frames 170–1170: 365 m and 290 m.
 """
+import logging
+
 import numpy as np
 import pytest
 
@@ -196,13 +198,31 @@ def test_truncated_gps_mid_row_is_rejected(root, tmp_path):
     assert "summer.csv:" in msg and "truncated" in msg and "expected 6 comma-separated integers" in msg
 
 
-def test_truncated_gps_at_a_row_boundary_is_rejected(root, tmp_path):
+def test_frames_past_the_end_of_the_gps_log_play_with_odometry_unavailable(root, tmp_path, caplog):
+    """A log that ends before the frames (cut at a row boundary: a third of the
+    summer log, ~11,000 s) is no build error (issue 19): the frames past its end
+    play with the pose held at the last fix, Δ = 0 and gt_valid false, reported
+    once, naming the log and the frames; a network that reads no GPS needs no log."""
     data = (root / "gps" / "summer.csv").read_bytes()
     cut = data[: data.rfind(b"\r", 0, len(data) // 3) + 1]
     r = _copy_root(tmp_path, root, {"summer": cut})
-    with pytest.raises(BuildError, match=r"summer\.csv:\d+: the GPS log ends .* needs GPS time .*truncated"):
-        build(N.Nordland, root=str(r), season="summer", gps_offset=168.0)
-    # the frames alone still play
+    with caplog.at_level(logging.WARNING, logger="groups.io.datasets.nordland"):
+        out = run(build(N.Nordland, root=str(r), season="summer", gps_offset=168.0, range=[1000, 1300]))
+        run(build(N.Nordland, root=str(r), season="summer", gps_offset=168.0, range=[1000, 1300]))
+    end = N.season_gps(r, "summer").t[-1]
+    past = out["gps_time"][:, 0] > end
+    assert 50 < past.sum() < 300 and past[-1] and not past[0]
+    assert not out["gt_valid"][past].any() and out["gt_valid"][~past].mean() > 0.9
+    k = int(np.argmax(past))
+    assert (out["delta"][k + 1:] == 0).all() and (out["odometry"][k + 1:] == 0).all()
+    assert (out["pose"][k:] == out["pose"][k]).all()
+    assert (out["delta"][1:k, 0] > 0).mean() > 0.5                  # the covered frames move
+    msgs = [m.getMessage() for m in caplog.records if "no GPS fix" in m.getMessage()]
+    assert len(msgs) == 1, msgs                                       # once for the same log and frames
+    first = int(out["frame"][past][0, 0])
+    assert f"{past.sum()} past its end" in msgs[0] and f"images-{first:05d}" in msgs[0]
+    assert str(r / "gps" / "summer.csv") in msgs[0]
+    # the frames alone play without reading the log
     assert build(N.Nordland, root=str(r), season="summer", gps=False, range=[0, 2]).length() == 2
 
 

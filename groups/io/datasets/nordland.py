@@ -21,7 +21,17 @@ Per step (one frame):
 - ``odometry`` = (v, ω) = delta / (N_k − N_{k−1}): per second of the *video*
   (= real time in summer; the synchronised timeline in the other seasons);
 - ``gt_valid``: a GPS fix lies within 5 s of the frame's GPS time (false in
-  tunnels and before the first fix, where the pose is interpolated or held).
+  tunnels and other gaps of the log, where the pose, distance and heading are
+  interpolated between the fixes around the gap, and before the first or past
+  the last fix, where they are held at that fix, so that ``delta`` and
+  ``odometry`` are 0: odometry unavailable).
+
+Frames outside the GPS coverage always play: the summer log has a 740-s gap
+and the winter log ends before the last frames of the full ride (past the
+staged 1,788), and a network that never reads odometry must not depend on it.
+Which frames lack a fix is logged once per log and frame selection
+(:func:`report_coverage`). With ``gps: false`` the log is not read at all
+(``networks/mcn.yaml``: the MCN reads the frames alone).
 """
 from __future__ import annotations
 
@@ -48,7 +58,6 @@ log = logging.getLogger(__name__)
 
 FRAME_NAME = re.compile(r"images-(\d+)\.png")
 FIX_AGE_VALID = 5.0     # s
-COVERAGE_SLACK = 60.0   # s a frame may lie past the last fix before the log counts as too short
 
 
 def nordland_root(root: str | None) -> Path:
@@ -191,6 +200,64 @@ def frame_ground_truth(align: NordlandAlignment, sel: np.ndarray, origin=NORDLAN
             "gt_valid": od["fix_age"] <= FIX_AGE_VALID}
 
 
+_REPORTED: set = set()
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[start, stop) of the runs of True in a boolean array."""
+    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist()))
+
+
+def coverage(gps: NordlandGPS, numbers: np.ndarray, gt: dict) -> dict:
+    """Which frames lack a GPS fix within FIX_AGE_VALID s: ``before`` the first
+    fix, ``past`` the last one, ``gaps`` (runs of frames inside the log), each a
+    list of (first frame number, last frame number, frames, seconds without a fix)."""
+    t, ok = gt["gps_time"], gt["gt_valid"]
+    before = t < gps.t[0]
+    past = t > gps.t[-1]
+    inside = ~ok & ~before & ~past
+    out = {}
+    for key, m in (("before", before), ("past", past), ("gaps", inside)):
+        rows = []
+        for a, b in _runs(m):
+            lo = np.searchsorted(gps.t, t[a]) - 1           # the fixes around the run
+            hi = np.searchsorted(gps.t, t[b - 1])
+            span = (gps.t[min(hi, len(gps.t) - 1)] - gps.t[max(lo, 0)]) if key == "gaps" else float("inf")
+            rows.append((int(numbers[a]), int(numbers[b - 1]), b - a, float(span)))
+        out[key] = rows
+    return out
+
+
+def report_coverage(season: str, gps: NordlandGPS, numbers: np.ndarray, gt: dict) -> dict:
+    """Log once per GPS log and frame selection which frames have no fix nearby
+    (see :func:`coverage`); they play, marked ``gt_valid`` false (in a gap the
+    pose, distance and heading are interpolated between the fixes around it;
+    before the first or past the last fix they are held at that fix, so
+    ``delta`` and ``odometry`` are 0). Returns the coverage."""
+    cov = coverage(gps, numbers, gt)
+    key = (str(gps.path), season, int(numbers[0]), int(numbers[-1]), len(numbers))
+    n_bad = sum(r[2] for rows in cov.values() for r in rows)
+    if n_bad and key not in _REPORTED:
+        _REPORTED.add(key)
+        parts = []
+        if cov["before"]:
+            a, b, n, _ = cov["before"][0]
+            parts.append(f"{n} before the first fix (images-{a:05d}…{b:05d})")
+        if cov["gaps"]:
+            a, b, n, span = max(cov["gaps"], key=lambda r: r[3])
+            parts.append(f"{sum(r[2] for r in cov['gaps'])} in {len(cov['gaps'])} gap(s) of the log, odometry "
+                         f"interpolated across them (longest: images-{a:05d}…{b:05d}, {span:.0f} s between fixes)")
+        if cov["past"]:
+            a, b, n, _ = cov["past"][0]
+            parts.append(f"{n} past its end at line {int(gps.lines[-1])}, {gps.t[-1]:.0f} s after its first fix "
+                         f"(images-{a:05d}…{b:05d}: pose held at the last fix, delta and odometry 0; the log "
+                         f"is shorter than the ride or truncated — choose a range it covers to use them)")
+        log.warning("io.nordland %s: %d of %d frames have no GPS fix within %.0f s of %s (gt_valid false; they "
+                    "play): %s", season, n_bad, len(numbers), FIX_AGE_VALID, gps.path, "; ".join(parts))
+    return cov
+
+
 NORDLAND_PARAMS = {
     "season": Param("summer", str, doc="season folder under the Nordland root (summer, winter, …)"),
     "root": Param(None, str, nullable=True,
@@ -217,12 +284,17 @@ class Nordland(SequenceSource):
     ``gps_time`` [s since the first fix], ``gt_valid`` [bool]. Equations in the
     module docstring; the GPS↔frame alignment in :mod:`.nordland_alignment`.
     ``range`` indexes the season's frames in order (index k is images-{10(k+1)}
-    for the staged data)."""
+    for the staged data). Frames without a GPS fix nearby (tunnels, gaps of the
+    log, before its first or past its last fix) play with ``gt_valid`` false —
+    past the log's end with the pose held and ``delta``/``odometry`` 0 — and are
+    reported once; a network that reads no GPS output sets ``gps: false`` and
+    needs no log at all."""
 
     params = {
         **NORDLAND_PARAMS,
         **IMAGE_PARAMS,
-        "gps": Param(True, bool, doc="give the GPS outputs (pose, delta, odometry, gps_time, gt_valid)"),
+        "gps": Param(True, bool, doc="read the GPS log and give its outputs (pose, delta, odometry, gps_time, "
+                                     "gt_valid); false for a network that reads the frames alone"),
         "alignment": Param("auto", str, choices=("auto", "offset", "track"),
                            doc="frames↔GPS: constant offset, matching onto the reference track, or auto "
                                "(offset for the reference season, track otherwise)"),
@@ -270,15 +342,7 @@ class Nordland(SequenceSource):
                                  self.p.reference_season, tuple(self.p.origin), self.p.max_bad_rows)
             self.alignment = align
             gt = frame_ground_truth(align, sel, tuple(self.p.origin))
-            gps = align.gps
-            late = gt["gps_time"] > gps.t[-1] + COVERAGE_SLACK
-            if late.any():
-                k = int(np.flatnonzero(late)[0])
-                raise BuildError(
-                    f"{gps.path}:{int(gps.lines[-1])}: the GPS log ends {gps.t[-1]:.0f} s after its first fix, "
-                    f"but frame images-{int(numbers[sel][k]):05d} needs GPS time {gt['gps_time'][k]:.0f} s "
-                    f"(file truncated? expected the log to cover the frames; set gps: false to play the "
-                    f"frames without it, or choose a shorter range)")
+            report_coverage(self.p.season, align.gps, numbers[sel], gt)
             self._columns.update({
                 "pose": gt["pose"].astype(np.float32), "delta": gt["delta"].astype(np.float32),
                 "odometry": gt["odometry"].astype(np.float32), "gps_time": gt["gps_time"][:, None],
