@@ -116,6 +116,7 @@ def test_mcn_tuc_quick_on_the_last_rows(tmp_path, environment):
         assert np.isfinite(run["wrapped_error_mean_m"]) and run["gcn_collapses"]["reseeds"] == 0
 
 
+@pytest.mark.slow          # a script as a process: ~3.5 s
 @pytest.mark.parametrize("environment", ["Corridor", "Lecture_Hall"])
 def test_ratslam_tuc_quick_on_the_last_rows(tmp_path, environment):
     _tuc_or_skip(environment)
@@ -141,6 +142,7 @@ def test_tuc_loader_of_each_environment(environment):
     assert g.log.input_path == inp and g.log.gt_path == gt
 
 
+@pytest.mark.slow          # scripts as processes: ~3.5 s
 def test_an_absent_environment_is_one_line_naming_its_files(tmp_path):
     """A data root holding only the corridor: --environment Lecture_Hall exits 2
     with one line naming both missing files (the scripts and mcn_eval alike)."""
@@ -161,6 +163,7 @@ def test_an_absent_environment_is_one_line_naming_its_files(tmp_path):
         assert str(tuc / "Lecture_Hall_Input.txt") in lines[0] and str(tuc / "Lecture_Hall_GT.txt") in lines[0]
 
 
+@pytest.mark.slow          # scripts as processes: ~4 s
 def test_a_range_outside_the_data_is_one_line(nordland):
     n = min(O.nordland_count("summer"), O.nordland_count("winter"))
     for script in ("mcn_nordland.py", "lpmp_nordland.py", "ratslam_eval.py"):
