@@ -98,7 +98,8 @@ def write_credentials(folder: Path, placement: dict[str, tuple[str, ...]], prefi
     for u in users:
         conf = {"user": u, "password": passwords[u]}
         if u in placement:   # a node also admits the others, and enforces the roles
-            conf.update(dictionary_file=str(dictionary.resolve()), access_control=acl)
+            # beside this file (a relative path: the folder can be copied to the node's machine)
+            conf.update(dictionary_file=DICTIONARY, access_control=acl)
         files[u] = folder / f"{u}.json"
         _write_private(files[u], json.dumps(conf, indent=1))
     return files
@@ -124,8 +125,11 @@ def read_auth(path) -> dict:
     extra = set(conf) - {"user", "password", "dictionary_file", "access_control"}
     if extra:
         raise SpecError(f"--auth {p}: unexpected field {sorted(extra)[0]!r}")
-    if "dictionary_file" in conf and not Path(conf["dictionary_file"]).is_file():
-        raise SpecError(f"--auth {p}: its dictionary_file {conf['dictionary_file']} is not a file")
+    if "dictionary_file" in conf:   # (relative to the credentials file)
+        d = p.parent / conf["dictionary_file"]
+        if not d.is_file():
+            raise SpecError(f"--auth {p}: its dictionary_file {d} is not a file (copy it beside {p.name})")
+        conf["dictionary_file"] = str(d.resolve())
     if "access_control" in conf and not isinstance(conf["access_control"], dict):
         raise SpecError(f"--auth {p}: access_control must be an object")
     if os.name == "posix" and p.stat().st_mode & 0o077:

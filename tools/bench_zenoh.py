@@ -45,7 +45,8 @@ port = sys.argv[1]
 c = zenoh.Config(); c.insert_json5("mode", '"peer"'); c.insert_json5("scouting/multicast/enabled", "false")
 c.insert_json5("connect/endpoints", f'["tcp/127.0.0.1:{port}"]')
 if len(sys.argv) > 2:   # credentials (and the access control) of a node of the run
-    auth = json.load(open(sys.argv[2]))
+    from neurosim.auth import read_auth
+    auth = read_auth(sys.argv[2])
     c.insert_json5("transport/auth/usrpwd", json.dumps({k: auth[k] for k in ("user", "password", "dictionary_file")}))
     c.insert_json5("access_control", json.dumps(auth["access_control"]))
 with zenoh.open(c) as s:
@@ -91,7 +92,7 @@ def raw(quick: bool, auth: bool = False) -> dict:
         sub = s.declare_subscriber("bench/pong", lambda smp: q.put(smp.payload.to_bytes()))
         pub = s.declare_publisher("bench/ping")
         echo = subprocess.Popen([sys.executable, "-c", ECHO, str(port), *echo_args], stdout=subprocess.PIPE,
-                                text=True)
+                                text=True, cwd=ROOT)
         try:
             assert echo.stdout.readline().strip() == "ready"
             for size, key in ((1024, "1kb"), (65536, "64kb")):

@@ -249,6 +249,12 @@ def test_credentials_are_private_fresh_and_checked(tmp_path):
     assert len(users) == 4 and len({u.split(":")[1] for u in users}) == 4   # one password each
     node, op = read_auth(files["brain"]), read_auth(files["operator"])
     assert node["user"] == "brain" and Path(node["dictionary_file"]).is_file()
+    # the folder works where it is copied (the node's machine): the dictionary is found beside the file
+    assert json.loads(files["brain"].read_text())["dictionary_file"] == "users.txt"
+    import shutil
+    shutil.copytree(tmp_path / "c", tmp_path / "elsewhere")
+    assert read_auth(tmp_path / "elsewhere" / "brain.json")["dictionary_file"] == str(
+        (tmp_path / "elsewhere" / "users.txt").resolve())
     assert "dictionary_file" not in op and "access_control" not in op     # a client cannot admit others
     with pytest.raises(SpecError, match="exists and is not empty"):
         write_credentials(tmp_path / "c", placement, "neurosim/n/r")
