@@ -366,6 +366,9 @@ class Fabric:
                             theirs = json.loads(r.ok.payload.to_bytes()[:1 << 20])
                         except ValueError:
                             theirs = {}
+                end = self.ended.get(peer)
+                if theirs is None and end is not None and end.get("error"):   # it refused, and left
+                    raise TransportError(f"node '{peer}' stopped before the run began: {end['error']}")
                 if theirs is None and time.monotonic() > deadline:
                     raise TransportError(f"node '{peer}' did not answer the handshake of {self.prefix} "
                                          f"within {timeout:g} s")
