@@ -447,14 +447,16 @@ class _Cuts(Observer):
         if self.signals == 1 and "stop" not in self.fabric.cuts:
             self.propose("stop", "signal")
         for action, (at, reason) in list(self.fabric.cuts.items()):
-            if self.done.get(action) == at:
-                continue
-            if step > at:
+            if step > at and self.done.get(action) != at:
                 raise TransportError(f"node '{self.runner.node}' was at step {step} when the others agreed to "
                                      f"{action} before step {at} (a proposal came too late)")
             if action == "stop":      # the loop stops there (and prefetches nothing past it)
                 loop.stop_before(at, reason)
                 self.done[action] = at
+                if step >= at:        # now, with this reason (before the backpressure sees the others end)
+                    loop.request_stop(reason)
+                continue
+            if self.done.get(action) == at:
                 continue
             loop.clear_before(at)
             if step == at:
