@@ -33,6 +33,13 @@ NETS = {
 }
 
 
+def _launch_endless(net, out, *extra):
+    """`neurosim launch` of an endless run writing to ``out`` (the test stops it)."""
+    return subprocess.Popen([sys.executable, "-m", "neurosim.cli", "launch", str(net), "--steps", "1000000",
+                             "--out", str(out), *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, cwd=ROOT, start_new_session=True)
+
+
 def _end(proc):
     """Stop a launch left running by a failed test: SIGTERM first (its nodes stop
     with it), then SIGKILL (its nodes then get SIGTERM from the kernel)."""
@@ -94,10 +101,7 @@ def test_ctl_save_is_one_cut_that_resumes_bit_for_bit(tmp_path, name):
     spec = load_spec(net)
     nodes = list(spec.placement)
     out = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, "-m", "neurosim.cli", "launch", str(net), "--steps", "1000000",
-                             "--seed", "5", "--out", str(out), "--save-state", str(tmp_path / "end")],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
-                            start_new_session=True)
+    proc = _launch_endless(net, out, "--seed", "5", "--save-state", str(tmp_path / "end"))
     try:
         run_id, eps, op = _operator(out)
         prefix = f"neurosim/demo_{name}/{run_id}"
@@ -133,10 +137,7 @@ def test_ctl_save_is_one_cut_that_resumes_bit_for_bit(tmp_path, name):
 def test_sigterm_to_launch_stops_every_node_at_one_step_and_saves(tmp_path):
     net = _net(tmp_path, "two")
     out = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, "-m", "neurosim.cli", "launch", str(net), "--steps", "1000000",
-                             "--seed", "5", "--out", str(out), "--save-state", str(tmp_path / "state")],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
-                            start_new_session=True)
+    proc = _launch_endless(net, out, "--seed", "5", "--save-state", str(tmp_path / "state"))
     try:
         run_id, eps, op = _operator(out)
         _status(f"neurosim/demo_two/{run_id}", "brain", eps, op, 40)
@@ -195,9 +196,7 @@ def _alive(pid: int) -> bool:
 def test_kill_9_of_launch_leaves_no_orphan(tmp_path):
     net = _net(tmp_path, "two")
     out = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, "-m", "neurosim.cli", "launch", str(net), "--steps", "1000000",
-                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            cwd=ROOT, start_new_session=True)
+    proc = _launch_endless(net, out)
     pids = []
     try:
         run_id, eps, op = _operator(out)
