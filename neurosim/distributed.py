@@ -496,22 +496,45 @@ class _Report(Observer):
 
 
 LAUNCH_PID = "NEUROSIM_LAUNCH_PID"   # set by launch for its nodes
+# Set when the launch that started this node died. The kernel sends the
+# parent-death signal once per exiting thread of the parent as it hands the
+# orphan from thread to thread, so it can come several times, and at any time
+# (after the run loop, even): it only sets this flag, which the loop reads at its
+# barrier — a repeat is not a second Ctrl-C, and none kills the node mid-write.
+_launch_gone = threading.Event()
 
 
 def _stop_with_launch() -> None:
-    """A node started by ``launch`` gets SIGTERM when launch dies, even by
+    """A node started by ``launch`` gets SIGHUP when launch dies, even by
     ``kill -9`` (Linux ``PR_SET_PDEATHSIG``): it then stops with the others at
-    one step instead of running on as an orphan."""
+    one step instead of running on as an orphan (:class:`_StopWithLaunch`)."""
     parent = os.environ.get(LAUNCH_PID)
     if not parent or not sys.platform.startswith("linux"):
         return
     import ctypes
+    signal.signal(signal.SIGHUP, lambda signum, frame: _launch_gone.set())
     try:
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)   # 1: PR_SET_PDEATHSIG
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGHUP)   # 1: PR_SET_PDEATHSIG
     except (OSError, AttributeError):   # (no prctl: the node then outlives a killed launch)
         return
     if os.getppid() != int(parent):     # launch died before the call above
         raise TransportError("the launch that started this node is gone")
+
+
+class _StopWithLaunch(Observer):
+    """A node of a launch that died stops as on one signal: with the others at
+    one agreed step (a synchronous run's cut), or after this step."""
+
+    def __init__(self, cuts: "_Cuts | None"):
+        self.cuts, self.seen = cuts, False
+
+    def before_step(self, loop, step):
+        if _launch_gone.is_set() and not self.seen:
+            self.seen = True
+            if self.cuts is not None:
+                self.cuts.on_signal(signal.SIGHUP)
+            else:
+                loop.request_stop("signal")
 
 
 def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: int = 0,
@@ -561,10 +584,13 @@ def run_node(spec: NetworkSpec, opts: NodeOptions, *, steps: int | None, seed: i
                     raise
                 obs = [_Control(control)]
                 handle_signals = True
+                cuts = None
                 if peers and opts.mode == "sync":
                     cuts = _Cuts(runner, control, save_state, local)
-                    obs.append(cuts)
                     handle_signals = cuts.on_signal
+                obs.append(_StopWithLaunch(cuts))
+                if cuts is not None:
+                    obs.append(cuts)
                 obs += [_Backpressure(runner), _Report(fabric, max(1, opts.window // 2)), *observers]
                 items = net.record_items(only=local)
                 recording = Recording(out_dir, items) if out_dir is not None and items else None

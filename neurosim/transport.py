@@ -35,6 +35,7 @@ _CODE = {d: i for i, d in enumerate(_DTYPES)}
 MAX_NDIM = 8
 CUT_ACTIONS = ("stop", "save")
 WAKE_S = 0.05                            # a blocked wait checks its deadline and peers this often
+GONE_GRACE_S = 0.5                       # a vanished peer's last progress message may arrive after its token's removal
 # Messages a remote output's ring holds before it drops the oldest. A synchronous
 # run keeps at most its backpressure window (16) in flight; the rest is room for a
 # flood of malformed messages while the scheduler is busy (a first step compiling
@@ -415,8 +416,15 @@ class Fabric:
 
     def check_peer(self, node: str, step: int) -> None:
         """Raise if ``node`` is gone or ended in error (called while waiting)."""
-        if node in self.gone:
-            raise TransportError(f"node '{node}' is gone at step {step}: {self.gone[node]}")
+        if node in self.gone and node not in self.ended:
+            # the token's removal and the peer's last word travel separately (they can
+            # come in either order): give its end message a moment before calling it gone
+            deadline = time.monotonic() + GONE_GRACE_S
+            with self.cond:
+                while node not in self.ended and time.monotonic() < deadline:
+                    self.cond.wait(WAKE_S)
+            if node not in self.ended:
+                raise TransportError(f"node '{node}' is gone at step {step}: {self.gone[node]}")
         end = self.ended.get(node)
         if end is not None and end.get("error"):
             if str(end["error"]).startswith(f"node '{self.node}' stopped answering"):

@@ -189,9 +189,9 @@ def _alive(pid: int) -> bool:
     return state != "Z"   # (a zombie has ended; nobody may reap it in a container)
 
 
-# long: it failed in CI once and in some runs here, a node ending "end of data" instead of
-# "signal" (a reason-label race not yet understood); out of CI until that is settled
-@pytest.mark.long
+# The kernel sends the parent-death signal once per exiting thread of launch: a
+# node that took the repeat for a second Ctrl-C stopped at once ("end of data" on
+# its peer), one that got it after its run loop died before its manifest.
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
 def test_kill_9_of_launch_leaves_no_orphan(tmp_path):
     net = _net(tmp_path, "two")
@@ -215,4 +215,4 @@ def test_kill_9_of_launch_leaves_no_orphan(tmp_path):
                 os.kill(p, signal.SIGKILL)
     # both ended cleanly, by the signal (the producer may instead see its consumer end first)
     ends = {n: json.loads((out / f"manifest-{n}.json").read_text()) for n in ("sensor", "brain")}
-    assert ends["brain"]["stopped"] == "signal" and ends["sensor"]["stopped"] in ("signal", "end of data"), ends
+    assert ends["brain"]["stopped"] == "signal" and ends["sensor"]["stopped"] in ("signal", "end of data"), {n: e["stopped"] for n, e in ends.items()}
