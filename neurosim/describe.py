@@ -221,11 +221,12 @@ def _legend(spec) -> str:
     return f"{spec.name} — " + "; ".join(parts)
 
 
-def graph_dot(spec) -> str:
+def graph_dot(spec, *, room: bool = False) -> str:
     """The network as Graphviz DOT: one node per group (coloured by family),
     one cluster per inner scale, one edge per link (``id="links[N]"``, labelled
     by :func:`link_label`) and one dotted edge per learning gate
-    (``id="links[N].gate"``)."""
+    (``id="links[N].gate"``). ``room``: each group's box leaves room under its
+    label for the live view's thumbnail of its activity."""
     node_of = {g: n for n, gs in (spec.placement or {}).items() for g in gs}
     lines = [f"digraph {_dot_str(spec.name)} {{",
              # LR: a network reads as a pipeline from its sources; the labels are
@@ -242,8 +243,9 @@ def graph_dot(spec) -> str:
     def node_line(name, g, pad):
         colour = FAMILY_COLOURS.get(g.type.split(".")[0], "#ffffff")
         ends = ", peripheries=2" if name in enders else ""   # the group whose output ends its scale's loop
-        return (f'{pad}"{name}" [label={_dot_str(_group_label(spec, name, g, node_of))}, '
-                f'fillcolor="{colour}"{ends}];')
+        label = _group_label(spec, name, g, node_of) + ("\n" * THUMB_LINES if room else "")
+        size = f", width={THUMB_WIDTH_IN}" if room else ""
+        return (f'{pad}"{name}" [label={_dot_str(label)}, fillcolor="{colour}"{ends}{size}];')
 
     for name, g in spec.groups.items():
         if not g.scale:
@@ -283,6 +285,34 @@ def graph_dot(spec) -> str:
                          'style=dotted, color="#b03060", fontcolor="#b03060", constraint=false];')
     lines.append("}")
     return "\n".join(lines) + "\n"
+
+
+# the live view's thumbnail sits in blank label lines at the bottom of a group's box
+THUMB_LINES = 5
+THUMB_WIDTH_IN = 1.4
+
+
+def graph_svg(spec) -> str:
+    """The graph as SVG text, with room for the live view's thumbnails (its
+    groups are ``<g class="node">`` elements titled by their names)."""
+    import shutil
+    import subprocess
+    text = graph_dot(spec, room=True)
+    try:
+        import pygraphviz
+    except ImportError:
+        pygraphviz = None
+    if pygraphviz is not None:
+        with _quiet_fontconfig():
+            return pygraphviz.AGraph(string=text).draw(format="svg", prog="dot").decode()
+    dot = shutil.which("dot")
+    if dot is None:
+        raise BuildError("the view draws the network with Graphviz: pip install 'neurosim[plot]' "
+                         "(pygraphviz) or install the graphviz package")
+    res = subprocess.run([dot, "-Tsvg"], input=text, text=True, capture_output=True)
+    if res.returncode != 0:
+        raise BuildError(f"dot failed: {res.stderr.strip()}")
+    return res.stdout
 
 
 def render_dot(text: str, path: Path) -> None:
