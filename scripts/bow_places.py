@@ -29,7 +29,8 @@ strict model with ρ_L = 0.5. For tests #1 and #2 the
 robot is placed at each position (io.robot static, its pose set between steps),
 as the paper places the robot; for test #3 it drives the route.
 
-Writes results.json, test1_maps.png, test2_places.png, displacement.png and
+Prints the verdict of results #1-#3 on the strict model (``verdict.py``) and
+writes results.json, test1_maps.png, test2_places.png, displacement.png and
 test3_incremental.png into the output folder.
 Usage: python scripts/bow_places.py --out results/bow_places [--quick]
 """
@@ -46,8 +47,9 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+for _p in (ROOT, Path(__file__).resolve().parent):      # the project, and verdict.py beside this script
+    if str(_p) not in sys.path:
+        sys.path.insert(0, str(_p))
 
 import groups  # noqa: E402,F401  (registers the built-in groups)
 from groups.io.world.description import load_world  # noqa: E402
@@ -56,6 +58,7 @@ from neurosim import GROUPS  # noqa: E402
 from neurosim.network import build  # noqa: E402
 from neurosim.spec import load_spec  # noqa: E402
 from neurosim.testing import make_group  # noqa: E402
+import verdict as V  # noqa: E402
 
 NETWORKS = ROOT / "networks"
 BASE = NETWORKS / "bow_places.yaml"
@@ -340,7 +343,6 @@ def main(argv=None):
     results["test3"] = r3
     tpl_dir.cleanup()
     results["seconds"] = time.perf_counter() - t_start
-    (out / "results.json").write_text(json.dumps(results, indent=1))
     plots(out, fig1, mats, r2, fig3, places, variants)
     for v in variants:
         a, b, c = r1["variants"][v], r2["variants"][v], r3["variants"][v]
@@ -348,9 +350,53 @@ def main(argv=None):
               f"corr(P, d) {a['corr_activity_distance']:.2f} | #2 exact {b['recognition_rate_exact']:.2f}, "
               "displaced " + " ".join(f"{d}:{x['recognition_rate']:.2f}/{x['mean_own_activity']:.2f}"
                                       for d, x in b["displacement"].items())
-              + f" | #3 {c['n_places']} places, nearest {c['nearest_place_rate']}")
-    print(f"{results['seconds']:.1f} s; results in {out}")
+              + f" | #3 {c['n_places']} places, nearest {c['nearest_place_rate']}", file=sys.stderr, flush=True)
+    V.report(out, __file__, claims(results, args.place_vigilance), results, args,
+             {"dataset": "synthetic", "world": "grid9", "places": list(places),
+              "test1_grid": r1["grid"], "test2_offsets_m": offsets, "test3_route": r3["route"],
+              "test3_step_m": r3["step_m"]},
+             f"verdict of bow_places.py (grid9, the paper's strict model{', quick' if args.quick else ''})")
     return results
+
+
+#: test #1: the place cell's activity "decreased proportionally to the distance" — our reading,
+#: a Pearson correlation of activity and distance at most −0.5 over the grid
+CORRELATION_MAX = -0.5
+#: the paper's stated weakness: recognition "dropped drastically" when the robot moved
+#: slightly — our reading, at 5 cm at most half the positions keep their cell at the vigilance
+SLIGHT_M, DROPPED = 0.05, 0.5
+
+
+def claims(results: dict, vigilance: float) -> list:
+    """The results #1–#3 of ../shared/papers/001_396ed065013e9bba.txt sect. V-B on
+    the paper's (strict) model; the other variants are this project's and are
+    in results.json, not in the verdict."""
+    P, w = V.PAPERS["bow"], "sect. V-B"
+    t1, t2, t3 = (results[k]["variants"]["strict"] for k in ("test1", "test2", "test3"))
+    out = [
+        V.Claim("#1 P6 with the robot back at p6", t1["activity_at_learned"], "", V.HIGHER,
+                V.within(1.0, 0.01, "paper"),
+                '"the corresponding place cell was activated with the higher possible value: 1"', P,
+                f"{w}, result #1, Fig. 6.1"),
+        V.Claim("#1 correlation of P6 with the distance to p6", t1["corr_activity_distance"], "", V.LOWER,
+                V.at_most(CORRELATION_MAX, "a clear fall with the distance, our reading"),
+                '"the recognition value decreased proportionally to the distance"', P, f"{w}, result #1, Fig. 6.1"),
+        V.Claim("#2 places recognised back at the 9 learned places", t2["recognition_rate_exact"], "", V.HIGHER,
+                V.at_least(1.0, "paper: 100 %"),
+                '"when the robot was placed at the exact same location of any of the learned places, the '
+                'recognition rate was of 100 %"', P, f"{w}, result #2, Fig. 6.2"),
+    ]
+    d = t2["displacement"].get(f"{SLIGHT_M:.3f}")
+    out.append(V.Claim(f"#2 displaced {SLIGHT_M * 100:g} cm: own cell at the vigilance {vigilance:g}",
+                       d["above_threshold_rate"] if d else None, "", V.HIGHER,
+                       V.at_most(DROPPED, "dropped: half or fewer, our reading"),
+                       '"the recognition of the place dropped drastically when the robot\'s position was slightly '
+                       'modified"', P, w))
+    out.append(V.Claim("#3 places learned along the route", t3["n_places"], "", V.NEUTRAL,
+                       V.at_least(2, "more than the first place"),
+                       '"whenever, a place was not recognized the robot would automatically learn it as a new one"',
+                       P, f"{w}, result #3, Fig. 6.3"))
+    return out
 
 
 def plots(out, fig1, mats, r2, fig3, places, variants):

@@ -28,8 +28,9 @@ learns: at most every other one).
   the 3 learned nearest in frames). Skipped with a message when the data is absent
   (``neurosim.data.data_root()/nordland``).
 
-``python scripts/context_variants.py --out DIR [--quick] [--no-nordland]`` writes
-results.json, exp1.png, exp2_scores.png, exp2_framerate.png. ``--quick``: 600×120
+``python scripts/context_variants.py --out DIR [--quick] [--no-nordland]`` prints
+the verdict of the paper's claims (``verdict.py``; progress goes to stderr) and
+writes results.json, exp1.png, exp2_scores.png, exp2_framerate.png. ``--quick``: 600×120
 panoramas, 176-px images, twice the spacings, 150 Nordland frames (300 full).
 
 Calibration (not in the paper): the gist recognition threshold RT_g = 0.5
@@ -42,7 +43,6 @@ with v for all four descriptors and stays below rhotheta's (Fig. 4).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -50,13 +50,15 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+for _p in (ROOT, Path(__file__).resolve().parent):      # the project, and verdict.py beside this script
+    if str(_p) not in sys.path:
+        sys.path.insert(0, str(_p))
 
 import groups  # noqa: E402,F401
 from neurosim import eval as ev  # noqa: E402
 from neurosim.network import build  # noqa: E402
 from neurosim.spec import load_spec  # noqa: E402
+import verdict as V  # noqa: E402
 
 WORLD = ROOT / "groups" / "io" / "world" / "cxt_abc.yaml"
 NETS = ROOT / "networks"
@@ -200,7 +202,7 @@ def nordland_experiment2(folder: Path, start: int, frames: int, vigilance: float
     root, ok = nordland_available()
     if not ok:
         msg = f"skipped: Nordland data not found under {root} (summer/ and winter/)"
-        print("  " + msg, flush=True)
+        print("  " + msg, file=sys.stderr, flush=True)
         return {"skipped": msg}
     rng = [start, start + frames]
     res = {"frames": rng, "settings": dict(NORDLAND_PARAMS)}
@@ -243,7 +245,7 @@ def nordland_experiment2(folder: Path, start: int, frames: int, vigilance: float
         sc["frames_per_s"] = float(len(dts) / sum(dts))
         res[label] = sc
         print(f"  nordland {label:8s}: " + ", ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}"
-                                                     for k, v in sc.items()), flush=True)
+                                                     for k, v in sc.items()), file=sys.stderr, flush=True)
     res["ordering"] = ordering({k: v for k, v in res.items() if k in MODELS}, framerate=False)
     return res
 
@@ -260,7 +262,7 @@ def experiment1(s, vigilances):
             out[desc][str(v)] = r["places"][-1]
             net.close()
             print(f"  exp1 {desc:8s} v={v}: {r['places'][-1]} places / {len(r['x'])} learning panoramas",
-                  flush=True)
+                  file=sys.stderr, flush=True)
     return out
 
 
@@ -289,7 +291,7 @@ def experiment2(s):
         res[label] = sc
         print(f"  exp2 {label:8s}: " + ", ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}"
                                                  for k, v in sc.items() if k != "framerate_over_time"),
-              flush=True)
+              file=sys.stderr, flush=True)
     return res
 
 
@@ -367,27 +369,116 @@ def main(argv=None) -> int:
     s = settings(args.quick)
     vig = [0.6, 0.7, 0.8, 0.9, 0.98]
     t0 = time.perf_counter()
-    print("experiment 1", flush=True)
+    print("experiment 1", file=sys.stderr, flush=True)
     e1 = experiment1(s, vig)
-    print("experiment 2", flush=True)
+    print("experiment 2", file=sys.stderr, flush=True)
     e2 = experiment2(s)
     order = ordering(e2)
     if args.no_nordland:
         nord = {"skipped": "--no-nordland"}
     else:
-        print("experiment 2 on Nordland (learn summer, explore winter)", flush=True)
+        print("experiment 2 on Nordland (learn summer, explore winter)", file=sys.stderr, flush=True)
         nord = nordland_experiment2(out, args.nordland_start,
                                     args.nordland_frames or (150 if args.quick else 300))
     res = {"quick": args.quick, "settings": s, "experiment1": e1, "experiment2": e2, "ordering": order,
            "nordland": nord, "seconds": time.perf_counter() - t0}
-    (out / "results.json").write_text(json.dumps(res, indent=1, default=float))
     try:
         plots(out, e1, e2, vig)
     except ImportError:
         print("matplotlib missing: no figures", file=sys.stderr)
-    print(json.dumps({"synthetic": order, "nordland": nord.get("ordering", nord.get("skipped"))}, indent=1))
-    print(f"wrote {out}/results.json ({res['seconds']:.0f} s)")
+    data = {"synthetic": {"world": str(WORLD.relative_to(ROOT)), "route_m": [0.0, LENGTH],
+                          "learning_every_m": s["d_learn"], "exploration_every_m": s["d_explo"],
+                          "exploration_offset_m": s["offset"]},
+            "nordland": ({"frames": nord["frames"], "learned": "summer", "explored": "winter"} if "frames" in nord
+                         else {"skipped": nord.get("skipped")})}
+    V.report(out, __file__, claims(e1, e2, nord), res, args, data,
+             f"verdict of context_variants.py (route cxt_abc{', Nordland' if 'frames' in nord else ''}"
+             f"{', quick' if args.quick else ''})")
     return 0
+
+
+#: Exp. 1: global descriptors recruit fewer places "for almost all of the vigilance values" —
+#: our reading, in at least 80 % of the (descriptor, v) runs
+ALMOST_ALL = 0.8
+#: Exp. 2: the framerate of Cxt_LP "stays almost constant" — our reading, the end of learning
+#: within 20 % of its start
+ALMOST_CONSTANT = 0.8
+#: sect. VIII: "a framerate of 2.5 images/sec" is acceptable on a robot
+FRAMERATE_OK = 2.5
+
+
+def _ratio(sc: dict):
+    a, b = sc.get("framerate_learn_start"), sc.get("framerate_learn_end")
+    return b / a if a and b is not None else None
+
+
+def _ordering_claims(sc: dict, prefix: str, where: str) -> list:
+    """The Fig. 5 orderings on the scores of the six models (None where a model
+    learned too few places to be scored: "not measured")."""
+    P = V.PAPERS["context"]
+    ok = {k: v for k, v in sc.items() if k in MODELS and "3WD" in v}
+    full = len(ok) == len(MODELS)
+    combined = [k for k in MODELS if k != "LPMP"]
+    others = [k for k in MODELS if k != "Cxt_LP"]
+
+    def pick(f):
+        return f() if full else None
+    return [
+        V.Claim(f"{prefix}3WD, worst of the 5 combined models vs LPMP",
+                pick(lambda: max(ok[k]["3WD"] for k in combined)), "", V.LOWER, V.better_than(pick(lambda: ok["LPMP"]["3WD"]), V.LOWER, "LPMP, the local pathway alone"),
+                '"all models combining local and global visual information outperform the LPMP model in the 3WD '
+                'test"', P, where),
+        V.Claim(f"{prefix}3WD, Cxt_LP vs the best other model", pick(lambda: ok["Cxt_LP"]["3WD"]), "", V.LOWER,
+                V.better_than(pick(lambda: min(ok[k]["3WD"] for k in others)), V.LOWER, "best of the other 5"),
+                '"the best results are obtained by Cxt_LP then Cxt_P"', P, where),
+        V.Claim(f"{prefix}MAP, worst context model vs best stacking", pick(lambda: min(ok[k]["MAP"] for k in
+                                                                                     ("Cxt_LP", "Cxt_L", "Cxt_P"))),
+                "", V.HIGHER, V.better_than(pick(lambda: max(ok[k]["MAP"] for k in ("Stack_L", "Stack_P"))),
+                                            V.HIGHER, "best of Stack_L, Stack_P"),
+                '"context-based model get higher MAP score than stacking versions"', P, where),
+        V.Claim(f"{prefix}WNR, Cxt_LP vs the best other model", pick(lambda: ok["Cxt_LP"]["WNR"]), "", V.HIGHER,
+                V.better_than(pick(lambda: max(ok[k]["WNR"] for k in others)), V.HIGHER, "best of the other 5"),
+                '"Cxt_LP obtaining the highest score"', P, where),
+    ]
+
+
+def claims(e1: dict, e2: dict, nord: dict) -> list:
+    """The claims of experiments 1 and 2 of ../shared/papers/002_6d8cf0c345f63bc2.txt
+    (sect. VI-B, VII-C, VIII) on the synthetic route, and the Fig. 5 orderings
+    again on the Nordland frames (not in the paper). Fig. 5 gives bars, no
+    numbers: each claim is the ordering the text states."""
+    P = V.PAPERS["context"]
+    glob = ("proflum", "profcol", "profgab", "allprof")
+    runs = [(d, v) for d in glob for v in e1[d]]
+    fewer = sum(e1[d][v] < e1["rhotheta"][v] for d, v in runs)
+    out = [
+        V.Claim("Exp. 1 runs where a global descriptor recruits fewer places", fewer / len(runs), "", V.HIGHER,
+                V.at_least(ALMOST_ALL, "almost all: 80 % of the (descriptor, v) runs, our reading"),
+                '"the difference in terms of discrimination granularity can be seen for almost all of the '
+                'vigilance values"', P, "sect. VI-B, Fig. 4"),
+        V.Claim("Exp. 1 places at v = 0.8, the most of any global descriptor", max(e1[d]["0.8"] for d in glob), "",
+                V.NEUTRAL, V.below(e1["rhotheta"]["0.8"], "rhotheta"),
+                '"global descriptors recruit less place cells than the local descriptor rhotheta"', P,
+                "sect. VI-B, Fig. 4"),
+    ]
+    out += _ordering_claims(e2, "Exp. 2 ", "sect. VII-C, Fig. 5")
+    r_lp = _ratio(e2["Cxt_LP"])
+    falling = [r for r in (_ratio(e2[k]) for k in ("Cxt_P", "Stack_L", "Stack_P", "LPMP")) if r is not None]
+    out += [
+        V.Claim("Exp. 2 Cxt_LP framerate, end of learning / start", r_lp, "", V.HIGHER,
+                V.at_least(ALMOST_CONSTANT, "almost constant: within 20 %, our reading"),
+                '"the framerate stays almost constant in the case of Cxt_LP and Cxt_L"', P, "sect. VII-C, Fig. 6"),
+        V.Claim("Exp. 2 framerate end/start, best of Cxt_P, Stack_L, Stack_P, LPMP", max(falling) if falling else None,
+                "", V.HIGHER, V.below(r_lp, "Cxt_LP's"), '"while it decreases over time for all the other models"', P,
+                "sect. VII-C, Fig. 6"),
+        V.Claim("Exp. 2 Cxt_LP framerate while exploring", e2["Cxt_LP"].get("framerate_explore"), "images/s",
+                V.HIGHER, V.at_least(FRAMERATE_OK, "paper: acceptable on a robot"),
+                '"a framerate of 2.5 images/sec ... we consider it is an acceptable framerate"', P, "sect. VIII"),
+    ]
+    if "frames" in nord:
+        out += [c for c in _ordering_claims(nord, "Nordland: ", "Fig. 5 claims, on Nordland (not in the paper)")
+                if "3WD, worst" in c.name or "WNR" in c.name]
+    return out
 
 
 if __name__ == "__main__":

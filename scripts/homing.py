@@ -6,7 +6,8 @@ goal); at each, a place cell is recruited and associated with the direction
 to the goal. Homing: from 20 random starts within 2.5 m of the goal, the
 winning place cell's action (or the population vector, ``--readout``) drives
 the robot in closed loop (io.robot action mode). Repeated with a third of the
-room's landmarks moved after learning. Writes results.json and fig14.png.
+room's landmarks moved after learning. Prints the verdict of the paper's
+claims (``verdict.py``) and writes results.json and fig14.png.
 
     python scripts/homing.py [--out DIR] [--quick] [--readout winner|population]
 """
@@ -16,11 +17,13 @@ import argparse
 import copy
 import json
 import math
+import sys
 import time
 
 import numpy as np
 
 import lpmp_common as C
+import verdict as V
 from groups.io.world import robot as rb
 from groups.io.world.builtins import BUILTINS
 from groups.io.world.description import load_world
@@ -34,6 +37,10 @@ HOMING_LEARN = C.ROOT / "networks" / "homing_learn.yaml"
 LEARNED = {"pr", "prph", "ec", "perac", "ph_theta", "ph_phi"}
 RING = [f"h{i}" for i in range(8)]
 SUCCESS_RADIUS = 0.5        # m: half the radius of the ring of learned places
+#: homing "successfully achieved" (Figs. 13–14): our reading, 4 trials in 5 end within SUCCESS_RADIUS
+SUCCESS_RATE = 0.8
+#: robust to moved landmarks: our reading, at least 80 % of the static success rate
+ROBUST_SHARE = 0.8
 
 
 def moved_world(path, fraction=1 / 3, seed=0):
@@ -174,13 +181,12 @@ def main(argv=None):
                       "final_distance_median": float(np.median([r["final_distance"] for r in res]))}
         print(f"{name:16s} success {runs[name]['success_rate']:.2f} reached {runs[name]['reach_rate']:.2f} "
               f"final distance {runs[name]['final_distance_mean']:.2f} m (median "
-              f"{runs[name]['final_distance_median']:.2f})")
+              f"{runs[name]['final_distance_median']:.2f})", file=sys.stderr, flush=True)
     summary = {"readout": args.readout, "starts": n_starts, "steps_per_trial": steps,
                "success_radius_m": SUCCESS_RADIUS, "moved_objects": moved, "objects": n_obj,
                **{f"{k}_success_rate": v["success_rate"] for k, v in runs.items()},
                **{f"{k}_final_distance_m": v["final_distance_mean"] for k, v in runs.items()},
                "learning": info, "seconds": time.perf_counter() - t0, "quick": args.quick}
-    C.write_json(out / "results.json", {"summary": summary, "runs": runs})
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -202,9 +208,31 @@ def main(argv=None):
     f.tight_layout()
     f.savefig(out / "fig14.png", dpi=110)
     plt.close(f)
-    print("summary:", {k: v for k, v in summary.items() if k != "learning"})
-    print("wrote", out)
+    V.report(out, __file__, claims(runs), {"summary": summary, "runs": runs}, args,
+             {"dataset": "synthetic", "world": "room", "moved_world": str(moved_path), "goal": list(goal),
+              "starts": n_starts, "start_radius_m": [0.7, 2.5], "steps_per_trial": steps},
+             f"verdict of homing.py ({n_starts} starts, readout {args.readout}{', quick' if args.quick else ''})")
     return summary
+
+
+def claims(runs: dict) -> list:
+    """Figs. 13–14 of ../shared/papers/000_561db3bc90fe481a.txt give trajectories,
+    no rates: homing succeeds from around the goal, and stays robust when
+    landmarks move (sect. 7) — each tested with a stated threshold."""
+    P = V.PAPERS["lpmp"]
+    st, mv = runs["static"], runs["moved_landmarks"]
+    return [
+        V.Claim(f"homing success rate (within {SUCCESS_RADIUS:g} m)", st["success_rate"], "", V.HIGHER,
+                V.at_least(SUCCESS_RATE, "4 trials in 5, our reading"),
+                '"the behavior of the robot is coherent with the theoretical attraction basin"', P,
+                "Fig. 14 (sect. 7)"),
+        V.Claim("success rate, a third of the landmarks moved", mv["success_rate"], "", V.HIGHER,
+                V.at_least(ROBUST_SHARE * st["success_rate"], "80 % of the static rate"),
+                '"a really strong robustness to dynamical aspects of the real environment (... landmark removal '
+                'and addition ...)"', P, "sect. 7"),
+        V.Claim("final distance to the goal, static", st["final_distance_mean"], "m", V.LOWER),
+        V.Claim("final distance to the goal, landmarks moved", mv["final_distance_mean"], "m", V.LOWER),
+    ]
 
 
 if __name__ == "__main__":

@@ -10,7 +10,6 @@ azimuths (compass), so the direction of travel does not matter.
 """
 from __future__ import annotations
 
-import json
 import math
 import sys
 from pathlib import Path
@@ -200,12 +199,3 @@ def out_dir(args_out: str | None, script: str) -> Path:
     d.mkdir(parents=True, exist_ok=True)
     return d
 
-
-def write_json(path: Path, obj) -> None:
-    def conv(o):
-        if isinstance(o, np.ndarray):
-            return o.tolist()
-        if isinstance(o, (np.floating, np.integer)):
-            return o.item()
-        raise TypeError(type(o))
-    path.write_text(json.dumps(obj, indent=1, default=conv))

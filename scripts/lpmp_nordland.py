@@ -8,8 +8,8 @@ frames. Azimuth = the column position relative to the direction of travel
 degrees: the train has the same course at the same place in both seasons, so
 adding the course itself would rotate both constellations alike; elevation
 from the row. Reports recall@1, the precision–recall
-curve of the best place cell's activity (AUC, max F1) and writes
-results.json + nordland_pr.png.
+curve of the best place cell's activity (AUC, max F1), prints the verdict
+(``verdict.py``) and writes results.json + nordland_pr.png.
 
 Front end scaled to the frames (Tab. 1 Fig. 12 column shrunk: 8×8 views of
 radius 6 px, 8 focus points, DoG σ 1/2 px); ρ_L = 0.25 was chosen among six
@@ -43,6 +43,7 @@ import yaml
 
 import data_options as O
 import lpmp_common as C
+import verdict as V
 from neurosim import eval as ev
 from neurosim.network import build
 from neurosim.spec import load_spec
@@ -166,8 +167,6 @@ def main(argv=None):
                         "queries": "winter", "tolerance_frames": 2, "dark_mean_max": ev.DARK_MEAN,
                         "dark_skipped": dark},
            "seconds": time.perf_counter() - t0, "quick": args.quick}
-    C.write_json(out / "results.json", {"summary": res, "precision": P[::max(1, len(P) // 500)],
-                                        "recall": R[::max(1, len(R) // 500)]})
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -183,12 +182,34 @@ def main(argv=None):
     f.tight_layout()
     f.savefig(out / "nordland_pr.png", dpi=110)
     plt.close(f)
-    print("summary:", res)
     print(ev.format_comparison(table, f"Nordland frames {rng_frames[0]}:{rng_frames[1]}, summer database (the "
                                       f"{n_places} learned places), winter queries, ±2 frames, dark frames "
                                       f"skipped (model and baselines, one protocol):"))
-    print("wrote", out)
+    V.report(out, __file__, claims(res),
+             {"summary": res, "precision": P[::max(1, len(P) // 500)], "recall": R[::max(1, len(R) // 500)]},
+             args, {"dataset": "nordland", "seasons": {"learned": "summer", "queries": "winter"},
+                    "frames": list(rng_frames)},
+             f"verdict of lpmp_nordland.py (Nordland frames {rng_frames[0]}:{rng_frames[1]}, a place every "
+             f"{args.every} frames{', quick' if args.quick else ''})")
     return res
+
+
+def claims(res: dict) -> list:
+    """The LPMP paper has no Nordland experiment; what it claims of outdoor use
+    (its abstract: the outdoor extension "confirmed the robustness of the
+    vision-based model") is tested here as recognition above chance across the
+    seasons, and against the SAD baseline of the same frames (neurosim.eval)."""
+    same, sad = res["same_protocol"]["recall_at_1"], res["baselines"]["SAD"]["recall_at_1"]
+    return [
+        V.Claim("recall@1 (±2 frames), summer places, winter queries", res["recall_at_1_pm2"], "", V.HIGHER,
+                V.above(res["chance_recall_at_1"], "chance: 1 / places learned"),
+                '"the extension of the paradigm to outdoor environments has confirmed the robustness of the '
+                'vision-based model" (Nordland is this project\'s test)', V.PAPERS["lpmp"], "abstract"),
+        V.Claim("recall@1, LPMP vs SAD", same, "", V.HIGHER,
+                V.better_than(sad, V.HIGHER, "SAD of single images, same protocol"),
+                "patch-normalised single images compared by SAD (neurosim.eval), same frames and database"),
+        V.Claim("precision-recall AUC", res["pr_auc"], "", V.HIGHER),
+    ]
 
 
 if __name__ == "__main__":

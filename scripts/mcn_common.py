@@ -1,10 +1,10 @@
 """Shared helpers of the minicolumn / grid-cell experiment scripts (``scripts/mcn_*.py``,
 paper ``../shared/papers/003_f315cfbc06222fac.txt``): run a network while
 collecting outputs, loop-closure evaluation (true within 5 m, pairs at least 20
-frames apart), precision–recall figures. Not an experiment itself."""
+frames apart), precision–recall figures, the PSIC-vs-PLC claim the MCN scripts share.
+Not an experiment itself."""
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
@@ -13,6 +13,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import verdict as V  # noqa: E402
 from neurosim import eval as ev  # noqa: E402
 from neurosim.network import build  # noqa: E402
 from neurosim.spec import load_spec  # noqa: E402
@@ -108,6 +109,11 @@ def plot_matrices(mats: dict, path: Path):
     plt.close(fig)
 
 
-def write_results(d: Path, results: dict):
-    (d / "results.json").write_text(json.dumps(results, indent=1, default=float))
-    print(json.dumps(results, indent=1, default=float))
+def psic_vs_plc_auc(plc_auc: float, psic_auc: float, setting: str = ""):
+    """The claim of ../shared/papers/003_f315cfbc06222fac.txt sect. VI (Fig. 5) that
+    the MCN benefits from the odometry: the precision–recall AUC of MCN-PSIC
+    above MCN-PLC's on the same frames."""
+    return V.Claim(f"AUC, MCN-PSIC vs MCN-PLC{setting}", psic_auc, "", V.HIGHER,
+                   V.better_than(plc_auc, V.HIGHER, "MCN-PLC, same frames"),
+                   '"the system ... can benefit from the additional odometry information"',
+                   V.PAPERS["mcn"], "sect. VI, Fig. 5")

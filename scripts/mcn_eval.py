@@ -20,9 +20,12 @@ three experiments, each in its own module.
   odometry alone; drift of the decoded position against the ground truth, with
   and without energy injection at the recorded loop proposals.
 
-Every run writes ``results.json`` and PNG figures into ``--out`` (default
-``results/mcn_eval/<dataset>``); options after the dataset's are passed to its
-module (``python scripts/mcn_eval.py --dataset nordland -- --help`` lists them):
+Every run prints its verdict (each claim, the measured value, held / not held,
+the direction of the metric; ``scripts/verdict.py``) and writes ``results.json``
+(everything measured, the claims, the options, the data range) and PNG figures
+into ``--out`` (default ``results/mcn_eval/<dataset>``); options after the
+dataset's are passed to its module (``python scripts/mcn_eval.py --dataset
+nordland -- --help`` lists them):
 ``--range A:B`` (frames, or odometry rows), ``--data-root DIR``, and for
 tuc-corridor ``--environment Corridor|Lecture_Hall``. ``--quick`` runs each
 dataset in under 3 minutes.

@@ -41,7 +41,8 @@ import time
 import numpy as np
 
 import data_options as O
-from mcn_common import ROOT, out_dir, plot_matrices, plot_pr, run_collect, winners_list, write_results
+import verdict as V
+from mcn_common import ROOT, out_dir, plot_matrices, plot_pr, psic_vs_plc_auc, run_collect, winners_list
 from neurosim import eval as ev
 from groups.neocortex.mcn import descriptors_to_csr, overlap_score
 
@@ -155,11 +156,48 @@ def main(argv=None):
             res["methods"][name]["gcn_collapses"] = gcn
     plot_pr(curves, d / "pr_nordland.png", f"Nordland winter vs summer (frames {rng[0]}:{rng[1]}, ±{a.tolerance})")
     plot_matrices(mats, d / "similarity_nordland.png")
-    write_results(d, res)
     print(ev.format_comparison(table, f"Nordland frames {rng[0]}:{rng[1]}, summer database, winter queries, "
                                       f"±{a.tolerance} frames, dark frames skipped (model and baselines, "
                                       f"one protocol):"))
+    V.report(d, __file__, claims(res, a), res, a,
+             {"dataset": "nordland", "seasons": {"database": "summer", "queries": "winter"},
+              "frames": list(rng), "frames_per_season": n},
+             f"verdict of mcn_nordland.py (Nordland frames {rng[0]}:{rng[1]}{', quick' if a.quick else ''})")
     return res
+
+
+def claims(res: dict, a) -> list:
+    """Paper 003 has no Nordland experiment: its claim that the MCN benefits from
+    the odometry (PSIC above PLC, Fig. 5) is tested per θ and input here, and
+    the MCN is compared with the baselines of the same run — the SAD of single
+    images (neurosim.eval) and the pairwise overlap of its own sLSBH input.
+    Every score is the one protocol of the printed table (dark frames skipped)."""
+    m = res["methods"]
+
+    def auc(name):
+        return m[name]["same_protocol"]["auc"]
+    out = []
+    for inp in a.input:
+        for th in a.theta:
+            plc, psic = f"MCN-PLC θ={th:g} [{inp}]", f"MCN-PSIC θ={th:g} [{inp}]"
+            if plc in m and psic in m:
+                out.append(psic_vs_plc_auc(auc(plc), auc(psic), f" (θ={th:g}, {inp})"))
+    runs = {k: v for k, v in m.items() if k.startswith("MCN-")}
+    best = max(runs, key=lambda k: runs[k]["same_protocol"]["recall_at_1"])
+    out.append(V.Claim(f"recall@1, best MCN ({best}) vs SAD", runs[best]["same_protocol"]["recall_at_1"], "",
+                       V.HIGHER, V.better_than(res["baselines"]["SAD"]["recall_at_1"], V.HIGHER,
+                                               "SAD of single images, same protocol"),
+                       "patch-normalised single images compared by SAD (neurosim.eval), same frames and rule"))
+    for inp in a.input:
+        mine = [k for k in runs if k.endswith(f"[{inp}]")]
+        if not mine:
+            continue
+        top = max(mine, key=auc)
+        out.append(V.Claim(f"AUC, best MCN on {inp} ({top.split(' [')[0]}) vs pairwise sLSBH", auc(top),
+                           "", V.HIGHER, V.better_than(auc(f"sLSBH pairwise [{inp}]"), V.HIGHER,
+                                                       "pairwise sLSBH overlap, no MCN"),
+                           "the same sLSBH codes compared pairwise, without the minicolumns"))
+    return out
 
 
 if __name__ == "__main__":

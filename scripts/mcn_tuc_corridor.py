@@ -30,7 +30,8 @@ import numpy as np
 from tqdm import tqdm
 
 import data_options as O
-from mcn_common import out_dir, run_collect, write_results
+import verdict as V
+from mcn_common import out_dir, run_collect
 from groups.entorhinal.attractor import GridCellNetwork
 
 SPEC = """network: tuc_source
@@ -139,8 +140,33 @@ def main(argv=None):
                              "tracked_vs_dead_reckoning_mean_m": float(np.hypot(*(track - dr).T).mean())}
         curves[mode] = (wrapped, tracked, track)
     _plot(curves, gt, dr, e_dr, data["t"].ravel(), d)
-    write_results(d, res)
+    V.report(d, __file__, claims(res), res, a,
+             {"dataset": "tuc_corridor", "environment": a.environment, "rows": list(rng), "every": a.every,
+              "steps": res["steps"]},
+             f"verdict of mcn_tuc_corridor.py (TUC {a.environment}, odometry rows {rng[0]}:{rng[1]}"
+             f"{', quick' if a.quick else ''})")
     return res
+
+
+def claims(res: dict) -> list:
+    """Paper 003 reports no drift figures: its GCN claim tested here is that energy
+    injected at a revisit brings the packet back to the cells of the earlier
+    visit (sect. V-C), so injecting at the true loop proposals should lower the
+    error on the GCN's torus below odometry alone. The rest is reported without
+    a claim."""
+    r = res["runs"]
+    none = r["none"]["wrapped_error_mean_m"]
+    return [
+        V.Claim("GCN torus error, injection at true proposals vs none", r["true"]["wrapped_error_mean_m"], "m",
+                V.LOWER, V.better_than(none, V.LOWER, "odometry only"),
+                '"a (revisited) place should always come along with the same activation pattern in a specific '
+                'area of the GCN"', V.PAPERS["mcn"], "sect. V-C"),
+        V.Claim("GCN torus error, odometry only", none, "m", V.LOWER),
+        V.Claim("GCN torus error, injection at all proposals", r["all"]["wrapped_error_mean_m"], "m", V.LOWER),
+        V.Claim("GCN track vs dead reckoning, odometry only", r["none"]["tracked_vs_dead_reckoning_mean_m"], "m",
+                V.LOWER),
+        V.Claim("dead-reckoning error (mean)", res["dead_reckoning"]["mean_m"], "m", V.LOWER),
+    ]
 
 
 def _plot(curves, gt, dr, e_dr, t, d):

@@ -20,8 +20,9 @@ import time
 import numpy as np
 import yaml
 
-from mcn_common import (loop_pairs, out_dir, plot_matrices, plot_pr, pr_all, run_collect, summary,
-                        winners_list, write_results)
+import verdict as V
+from mcn_common import (loop_pairs, out_dir, plot_matrices, plot_pr, pr_all, psic_vs_plc_auc, run_collect, summary,
+                        winners_list)
 from neurosim import eval as ev
 from groups.neocortex.mcn import descriptors_to_csr, overlap_score
 
@@ -103,7 +104,36 @@ def main(argv=None):
     plot_pr(curves, d / "pr_corridor.png", "Synthetic corridor: loop closures (≤ 5 m, ≥ 20 frames)")
     plot_matrices(mats, d / "similarity_corridor.png")
     _plot_matches(matches, d / "matches_corridor.png")
-    write_results(d, res)
+    V.report(d, __file__, claims(res["methods"], a.threshold), res, a,
+             {"dataset": "synthetic", "world": "corridor", "traversals": a.traversals, "step_m": a.step,
+              "frames": res["methods"]["MCN-PLC"]["frames"]},
+             f"verdict of mcn_world_corridor.py (synthetic corridor, {a.traversals} traversals, {a.step:g} m "
+             f"per frame{', quick' if a.quick else ''})")
+    return res
+
+
+def claims(m: dict, threshold: float) -> list:
+    """The corridor claims of sect. VI (Fig. 7: at t = 0.42 PLC 640 true / 277
+    false matches, PSIC 642 / 188) on this run: fewer false matches with PSICs
+    for about as many true ones (at least 80 % of PLC's: our reading of 642 vs
+    640), hence a higher precision; and the PR curves (Fig. 5)."""
+    plc, psic = m["MCN-PLC"], m["MCN-PSIC"]
+    paper, where = V.PAPERS["mcn"], "sect. VI, Fig. 7 (corridor)"
+    return [
+        V.Claim(f"false matches at t={threshold:g}, MCN-PSIC vs MCN-PLC", psic["fp_at_t"], "", V.LOWER,
+                V.better_than(plc["fp_at_t"], V.LOWER, "MCN-PLC, same pairs"),
+                "PLCs 640 true and 277 false, PSICs 642 true and 188 false matchings", paper, where),
+        V.Claim(f"true matches at t={threshold:g}, MCN-PSIC vs MCN-PLC", psic["tp_at_t"], "", V.HIGHER,
+                V.at_least(0.8 * plc["tp_at_t"], "80 % of MCN-PLC's"),
+                "PSICs keep the true matchings: 642 vs 640 with PLCs", paper, where),
+        V.Claim(f"precision at t={threshold:g}, MCN-PSIC vs MCN-PLC", psic["precision_at_t"], "", V.HIGHER,
+                V.better_than(plc["precision_at_t"], V.HIGHER, "MCN-PLC"),
+                "precision 642/830 = 0.77 with PSICs vs 640/917 = 0.70 with PLCs", paper, where),
+        psic_vs_plc_auc(plc["auc"], psic["auc"]),
+        V.Claim("AUC, best MCN vs pairwise sLSBH", max(plc["auc"], psic["auc"]), "", V.HIGHER,
+                V.better_than(m["sLSBH pairwise"]["auc"], V.HIGHER, "pairwise sLSBH overlap, no MCN"),
+                "the same sLSBH codes compared pairwise, without the minicolumns"),
+    ]
 
 
 def _plot_matches(matches, path):

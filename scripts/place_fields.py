@@ -14,8 +14,10 @@ place cells are recorded:
 
 Per curve: peak activity at each learned place, field width at half height
 (above the curve's minimum) and at half maximum, overlap of neighbouring
-fields, fraction of sweep positions whose winner is the nearest place. Writes
-results.json and fig9.png, fig11.png, fig12.png into ``--out``.
+fields, fraction of sweep positions whose winner is the nearest place. Prints
+the verdict of the paper's claims (``verdict.py``; the per-run lines go to
+stderr) and writes results.json and fig9.png, fig11.png, fig12.png into
+``--out``.
 
 Outdoor field size (Fig. 11, sect. 2.3: "a useful diameter of about 25 m").
 On the synthetic campus the half-height widths stay ~1.5–2.5 m (indoors ~0.7 m,
@@ -48,6 +50,7 @@ import time
 import numpy as np
 
 import lpmp_common as C
+import verdict as V
 
 #: the sweeps of each figure: name → (environment, Tab. 1 column, overrides, occluded)
 RUNS = {
@@ -59,8 +62,8 @@ RUNS = {
            "fig12_rho_l_0.25": ("campus", "fig12", {"rho_l": 0.25}, True)},
 }
 PANELS = {
-    "fig9": ("fig9_strict", "fig9_soft", "strict competition (WTA)", "soft competition (4 interpretations)"),
-    "fig11": ("fig11_no_stm", "fig11_stm", "no extended STM (δ = 0)", "extended STM (δ = 4)"),
+    "fig9": ("fig9_strict", "fig9_soft", "strict competition, WTA", "soft competition (4 interpretations)"),
+    "fig11": ("fig11_no_stm", "fig11_stm", "no extended STM, δ = 0", "extended STM (δ = 4)"),
     "fig12": ("fig12_rho_l_1", "fig12_rho_l_0.25", "ρ_L = 1 (eq. 2): half the panorama occluded",
               "ρ_L = 0.25 (eq. 5)"),
 }
@@ -112,6 +115,72 @@ def summarise(metrics: dict) -> dict:
     return out
 
 
+#: Fig. 12: "collapsed" fields — the places learned in the occluded part peak below half
+#: the visible ones' (our reading); fields that "do not collapse" keep at least 80 % of it
+COLLAPSED, KEPT = 0.5, 0.8
+#: Fig. 11: the useful diameter "of about 25 m", held within 20 %
+DIAMETER_M, DIAMETER_TOLERANCE = 25.0, 0.2
+
+
+def claims(metrics: dict) -> list:
+    """The claims of ../shared/papers/000_561db3bc90fe481a.txt Figs. 9, 11, 12 on
+    the runs that were made: each a number of this run against the paper's
+    value or against the run the paper contrasts it with."""
+    mean = lambda v: float(np.mean(v))  # noqa: E731
+    P = V.PAPERS["lpmp"]
+    out = []
+    if "fig9_soft" in metrics:
+        s, w = metrics["fig9_soft"], metrics["fig9_strict"]
+        out += [
+            V.Claim("Fig. 9 field width at half height, soft vs strict", mean(s["width_half_height_m"]), "m",
+                    V.HIGHER, V.better_than(mean(w["width_half_height_m"]), V.HIGHER, "strict competition, WTA"),
+                    '"generalization expressed by place field extent and overlap is largely increased by using a '
+                    'soft competition"', P, "sect. 4, Fig. 9"),
+            V.Claim("Fig. 9 overlap of neighbouring fields, soft vs strict", mean(s["overlap_m"]), "m", V.HIGHER,
+                    V.better_than(mean(w["overlap_m"]), V.HIGHER, "strict competition, WTA"),
+                    "soft competition makes the fields overlap", P, "sect. 4, Fig. 9"),
+            V.Claim("Fig. 9 overlap of neighbouring fields, strict", mean(w["overlap_m"]), "m", V.HIGHER,
+                    V.at_most(0.0, "none"), '"using a strict competition prevents place fields from overlapping"',
+                    P, "sect. 4, Fig. 9"),
+            V.Claim("Fig. 9 learned places whose own cell wins there, soft", int(sum(s["is_max_at_own_place"])),
+                    "", V.HIGHER, V.at_least(len(s["is_max_at_own_place"]), "all the learned places"),
+                    "the cell of a place responds most at that place: the learned places pave the line",
+                    P, "sect. 2.3, Fig. 9"),
+        ]
+    if "fig11_stm" in metrics:
+        s, n = metrics["fig11_stm"], metrics["fig11_no_stm"]
+        out += [
+            V.Claim("Fig. 11 peak at the learned places, STM vs none", mean(s["peak_at_place"]), "", V.HIGHER,
+                    V.better_than(mean(n["peak_at_place"]), V.HIGHER, "no extended STM, δ = 0"),
+                    "without the STM even at a learned place the activity can be very low", P, "sect. 5, Fig. 11"),
+            V.Claim("Fig. 11 roughness of the fields, STM vs none", s["roughness"], "", V.LOWER,
+                    V.better_than(n["roughness"], V.LOWER, "no extended STM, δ = 0"),
+                    "unstable fields without the STM, robust ones with it", P, "sect. 5, Fig. 11"),
+            V.Claim("Fig. 11 useful diameter outdoors (STM)", mean(s["useful_diameter_m"]), "m", V.HIGHER,
+                    V.within(DIAMETER_M, DIAMETER_TOLERANCE, "paper"),
+                    '"the useful diameter of the place fields is about 25 m"', P, "sect. 2.3, Fig. 11"),
+        ]
+    if "fig11_stm" in metrics and "fig9_soft" in metrics:
+        out.append(V.Claim("field width at half height, outdoors vs indoors",
+                           mean(metrics["fig11_stm"]["width_half_height_m"]), "m", V.HIGHER,
+                           V.better_than(mean(metrics["fig9_soft"]["width_half_height_m"]), V.HIGHER,
+                                         "indoors, Fig. 9 soft"),
+                           '"in an outdoor environment, the place field are really larger than in an indoor '
+                           'environment"', P, "sect. 2.3"))
+    if "fig12_rho_l_0.25" in metrics:
+        a, b = metrics["fig12_rho_l_1"], metrics["fig12_rho_l_0.25"]
+        out += [
+            V.Claim("Fig. 12 occluded/visible peak ratio, ρ_L = 1", a["collapse_ratio"], "", V.HIGHER,
+                    V.at_most(COLLAPSED, "collapsed: below half"),
+                    '"collapsed place fields as soon as the visual field is occluded"', P, "sect. 6, Fig. 12"),
+            V.Claim("Fig. 12 occluded/visible peak ratio, ρ_L = 0.25", b["collapse_ratio"], "", V.HIGHER,
+                    V.at_least(KEPT, "kept: 80 % or more"),
+                    '"the PC activities do not collapse as long as this ratio of landmark can be integrated"', P,
+                    "sect. 6, Fig. 12"),
+        ]
+    return out
+
+
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
     # --dataset nordland hands the other options to lpmp_nordland.py, whose options differ
@@ -160,13 +229,9 @@ def main(argv=None):
                     f"overlap {[round(v, 2) for v in m['overlap_m']]} m winner=nearest {m['winner_is_nearest']:.2f}")
             if occluded:
                 line += f" collapse ratio {m['collapse_ratio']:.2f}"
-            print(line)
+            print(line, file=sys.stderr, flush=True)
     summary = summarise(metrics)
     summary.update(seconds=time.perf_counter() - t0, quick=args.quick, figs=figs)
-    C.write_json(out / "results.json", {"summary": summary, "runs": metrics,
-                                        "curves": {k: {"s": r["s"], "places": r["places"], "act": r["act"],
-                                                       "occlusion_s": r["occlusion_s"]}
-                                                   for k, r in results.items()}})
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -182,8 +247,16 @@ def main(argv=None):
         f.tight_layout()
         f.savefig(out / f"{fig}.png", dpi=110)
         plt.close(f)
-    print("summary:", summary)
-    print("wrote", out)
+    sweeps = {k: {"world": C.ENVS[m["settings"]["env"]]["world"],
+                  "line_m": [list(p) for p in C.ENVS[m["settings"]["env"]]["line"]],
+                  "places_m": C.ENVS[m["settings"]["env"]]["places"], "step_m": m["settings"]["step_m"],
+                  "positions": int(len(results[k]["s"]))} for k, m in metrics.items()}
+    V.report(out, __file__, claims(metrics),
+             {"summary": summary, "runs": metrics,
+              "curves": {k: {"s": r["s"], "places": r["places"], "act": r["act"], "occlusion_s": r["occlusion_s"]}
+                         for k, r in results.items()}},
+             args, {"dataset": "synthetic", "sweeps": sweeps},
+             f"verdict of place_fields.py (Figs. {', '.join(figs)}, synthetic world{', quick' if args.quick else ''})")
     return summary
 
 

@@ -31,13 +31,13 @@ files must be in the data root: a one-line error naming them otherwise).
   odometry with the recorded loop proposals as view-cell matches; trajectory
   error of the experience map after a rigid alignment, with and without loops.
 
-Writes ``results.json`` and PNG figures into the output folder (default
+Prints the verdict of the paper's claims (``verdict.py``) and writes
+``results.json`` and PNG figures into the output folder (default
 ``results/ratslam_eval/<dataset>``).
 """
 from __future__ import annotations
 
 import copy
-import json
 import sys
 import time
 from pathlib import Path
@@ -49,6 +49,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import data_options as O  # noqa: E402
+import verdict as V  # noqa: E402
 from neurosim import EndOfData  # noqa: E402
 from neurosim import eval as ev  # noqa: E402
 from neurosim.eval import trajectory_error  # noqa: E402
@@ -383,14 +384,15 @@ def eval_nordland(out: Path, quick: bool, rng=None) -> dict:
             "steps_per_s": (n_s + w["steps"]) / (s["seconds"] + w["seconds"]),
         }
         plot_run(out / f"nordland_{name}.png", f"Nordland {name}", [s, w], gt, m, boundaries=[n_s])
-        print(name, json.dumps(results[name]["metrics"]), "reloc", reloc, flush=True)
+        print(f"{name}: {_confusion_text(scored)}, relocalised after {reloc} winter frames", file=sys.stderr,
+              flush=True)
     plot_metrics(out / "nordland_metrics.png", results, "Nordland winter vs summer")
     plot_sweep(out / "nordland_threshold_sweep.png", sweeps)
     for name, rows in sweeps.items():
         for r in rows:
             print(f"{name:13s} σ_th={r['threshold']:.3f}  TP {r['tp']:4d}  FP {r['fp']:4d}  FN {r['fn']:4d}  "
                   f"P {r['precision']:.3f}  R {r['recall']:.3f}  F1 {r['f1']:.3f}  "
-                  f"(FP to winter templates {r['fp_to_winter_templates']})", flush=True)
+                  f"(FP to winter templates {r['fp_to_winter_templates']})", file=sys.stderr, flush=True)
     print(ev.format_comparison(table, f"Nordland frames {rng[0]}:{rng[1]}, summer database, winter queries, "
                                       f"±2 frames, dark frames skipped (templates and baselines, one protocol):"),
           flush=True)
@@ -479,7 +481,7 @@ def eval_world_night(out: Path, quick: bool, radius: float = 1.0) -> dict:
                          "ate_m": trajectory_error(tr["map.pose"][:, :2], pos),
                          "steps": n, "steps_per_s": n / tr["seconds"]}
         plot_run(out / f"world_night_{name}.png", f"world-night {name}", [tr], pos, m, boundaries=[lap, 2 * lap])
-        print(name, json.dumps(results[name]["metrics"]), flush=True)
+        print(f"{name}: {_confusion_text(results[name]['metrics'])}", file=sys.stderr, flush=True)
     plot_metrics(out / "world_night_metrics.png", results, "synthetic campus at night, laps 2–3")
     return {"dataset": "world-night", "radius_m": radius, "networks": results}
 
@@ -530,7 +532,8 @@ def eval_tuc(out: Path, quick: bool, threshold: float = 0.0, environment: str = 
                           "view_matches": int(np.sum(~tr["view.new"].astype(bool))),
                           "steps": tr["steps"], "steps_per_s": tr["steps"] / tr["seconds"]}
         plot_run(out / f"tuc_{label}.png", f"TUC {environment} {label}", [tr], gt, m)
-        print(label, json.dumps(results[label]["ate_m"]), flush=True)
+        print(f"{label}: experience-map error (rigid alignment) mean {results[label]['ate_m']['mean']:.2f} m, "
+              f"RMSE {results[label]['ate_m']['rmse']:.2f} m", file=sys.stderr, flush=True)
     return {"dataset": "tuc-corridor", "environment": environment, "range": list(rng), "every": 5,
             "proposal_threshold": threshold, "runs": results}
 
@@ -567,9 +570,83 @@ def main(argv=None):
         res = eval_world_night(out, a.quick)
     res["quick"] = a.quick
     res["wall_s"] = round(time.perf_counter() - t0, 1)
-    (out / "results.json").write_text(json.dumps(res, indent=2, default=float))
-    print(f"wrote {out / 'results.json'}")
+    if a.dataset == "nordland":
+        data = {"dataset": "nordland", "seasons": {"database": "summer", "queries": "winter"},
+                "frames": res["frames"]}
+    elif a.dataset == "tuc-corridor":
+        data = {"dataset": "tuc_corridor", "environment": a.environment, "rows": res["range"], "every": res["every"]}
+    else:
+        data = {"dataset": "synthetic", "world": "campus", "laps": 3, "scored": "laps 2-3"}
+    V.report(out, __file__, claims(res), res, a, data,
+             f"verdict of ratslam_eval.py --dataset {a.dataset}{' (quick)' if a.quick else ''}")
     return res
+
+
+def _confusion_text(m: dict) -> str:
+    return f"TP {m['tp']}, FP {m['fp']}, FN {m['fn']}, precision {m['precision']:.3f}, recall {m['recall']:.3f}, " \
+           f"F1 {m['f1']:.3f}"
+
+
+#: the smallest F1 gain of PCNN–RatSLAM over RatSLAM in Table 1 of the paper (four low-light scenes)
+PAPER_MIN_F1_GAIN = 0.019
+
+
+def _f1_gain(f1_plain: float, label: str):
+    """F1 above the plain one by the paper's smallest gain; where that would pass
+    1 (an F1 cannot), a perfect F1."""
+    target = f1_plain * (1 + PAPER_MIN_F1_GAIN)
+    if target < 1.0:
+        return V.above(target, f"{label} + 1.9 %, the paper's smallest gain")
+    return V.at_least(1.0, f"a perfect F1: {label} + 1.9 % would pass 1")
+
+
+def claims(res: dict) -> list:
+    """The claims of ../shared/papers/004_2e60a4223700f367.txt tested on this run:
+    with the PCNN template, template matching gets more true and fewer false
+    matches and an F1 higher by at least the paper's smallest gain (Table 1:
+    +10.5 %, +35.8 %, +61.7 %, +1.9 %), and a more accurate experience map
+    (Figs. 6–9, qualitative); on TUC, loop closures reduce the odometry's error.
+    On Nordland the templates are also compared with the SAD baseline of the
+    same frames (neurosim.eval)."""
+    paper = V.PAPERS["pcnn"]
+    if res["dataset"] == "tuc-corridor":
+        r = res["runs"]
+        return [V.Claim("experience-map error, recorded loop proposals vs none", r["with_loops"]["ate_m"]["mean"],
+                        "m", V.LOWER, V.better_than(r["without_loops"]["ate_m"]["mean"], V.LOWER, "no loops"),
+                        '"loop closure detection ... reduces accumulative error induced by the odometry"', paper,
+                        "sect. 1"),
+                V.Claim("loop closures made", r["with_loops"]["loop_closures"], "", V.NEUTRAL)]
+    nets = res["networks"]
+    a, b = nets["ratslam"]["metrics"], nets["pcnn_ratslam"]["metrics"]
+    where = "Table 1, Fig. 10"
+    out = [
+        V.Claim("F1, PCNN–RatSLAM vs RatSLAM", b["f1"], "", V.HIGHER, _f1_gain(a["f1"], "RatSLAM's F1"),
+                "F1 up by nearly 10.5 %, 35.8 %, 61.7 % and 1.9 % in the four scenes", paper, where),
+        V.Claim("true matches, PCNN–RatSLAM vs RatSLAM", b["tp"], "", V.HIGHER,
+                V.better_than(a["tp"], V.HIGHER, "RatSLAM"),
+                '"the counting number of TP in each dataset increases significantly"', paper, where),
+        V.Claim("false matches, PCNN–RatSLAM vs RatSLAM", b["fp"], "", V.LOWER,
+                V.better_than(a["fp"], V.LOWER, "RatSLAM"),
+                "FP down from 8 to 0, 6 to 0 and 73 to 29", paper, where),
+    ]
+    if res["dataset"] == "world-night":
+        out.append(V.Claim("experience-map error, PCNN–RatSLAM vs RatSLAM", nets["pcnn_ratslam"]["ate_m"]["mean"],
+                           "m", V.LOWER, V.better_than(nets["ratslam"]["ate_m"]["mean"], V.LOWER, "RatSLAM"),
+                           '"the accuracy of the experience map is improved by utilizing PCNN"', paper,
+                           "Figs. 6–9 (qualitative)"))
+        return out
+    cmp = res["threshold_sweep"]["pcnn_vs_plain"]
+    if cmp:
+        out.append(V.Claim("best F1 over the σ_th sweep, PCNN–RatSLAM vs RatSLAM", cmp["best_f1_pcnn"], "",
+                           V.HIGHER, _f1_gain(cmp["best_f1_plain"], "RatSLAM's best"),
+                           "the F1 gain, free of the one threshold σ_th", paper, where))
+    sad = res["baselines"]["SAD"]["recall_at_1"]
+    for name, label in (("ratslam", "RatSLAM"), ("pcnn_ratslam", "PCNN–RatSLAM")):
+        out.append(V.Claim(f"recall@1, {label} templates vs SAD",
+                           nets[name]["place_recognition"]["same_protocol"]["recall_at_1"], "", V.HIGHER,
+                           V.better_than(sad, V.HIGHER, "SAD of single images, same protocol"),
+                           "patch-normalised single images compared by SAD (neurosim.eval), same frames and rule"))
+    return out
 
 
 if __name__ == "__main__":
