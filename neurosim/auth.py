@@ -39,7 +39,7 @@ from .errors import SpecError
 OPERATOR, VIEWER = "operator", "viewer"
 DICTIONARY = "users.txt"
 # what the viewer may ask (read-only); the operator may ask every command
-VIEWER_COMMANDS = ("status", "watch")
+VIEWER_COMMANDS = ("status", "watch", "describe")
 OPERATOR_COMMANDS = ("stop", "save", "param")
 _WRITES = ["put", "delete", "declare_queryable", "liveliness_token"]
 

@@ -1,7 +1,8 @@
 """Control and inspection of a running node over Zenoh queryables.
 
 Keys (under ``neurosim/<network>/<run>/_node/<node>/ctl/``): ``status`` (step,
-rate, per-group timings), ``stop``, ``save`` (a checkpoint, to the node's
+rate, per-group timings), ``describe`` (the node's groups: outputs with shapes,
+parameter declarations and values), ``stop``, ``save`` (a checkpoint, to the node's
 ``--save-state`` folder only: no path comes from the network; in a synchronous
 distributed run, ``stop`` and ``save`` happen on every node at one step, which
 the reply gives),
@@ -31,7 +32,7 @@ from .errors import NeurosimError, TransportError
 from .transport import Encoder, decode, endpoints_of, open_session, zenoh_config
 from .yamlio import parse_scalar
 
-COMMANDS = ("status", "stop", "save", "param", "watch")
+COMMANDS = ("status", "stop", "save", "param", "watch", "describe")
 # queries held for the next step barrier; more are refused at once ("busy")
 MAX_PENDING = 64
 
@@ -93,6 +94,14 @@ class ControlServer:
             return {"node": self.node, "step": self.net.step_count,
                     "rate": round(self.net.step_count / el, 2) if el > 0 else None,
                     "timings_us": {k: v for k, v in self.net.timings().items() if k in self.local}}
+        if command == "describe":   # this node's groups: outputs and parameters (the live view)
+            from .params import declarations
+            groups = {}
+            for g in sorted(self.local):
+                grp = self.net.groups[g]
+                groups[g] = {"outputs": {o: {"shape": list(a.shape), "dtype": str(a.dtype)} for o, a in grp.out.items()},
+                             "params": declarations(getattr(type(grp), "params", {}), grp.p)}
+            return {"node": self.node, "step": self.net.step_count, "groups": groups}
         if command == "stop":
             if self.cut is not None:
                 return {"node": self.node, "stopping_at_step": self.cut("stop", "stopped by request"),
@@ -152,19 +161,22 @@ def client_config(connect=(), config_file=None, auth: dict | None = None):
 
 
 def request(prefix: str, node: str, command: str, params: str = "", connect=(), config_file=None,
-            timeout: float = 5.0, auth: dict | None = None) -> dict:
-    """Send one control request to a node and return its JSON reply."""
-    with open_session(client_config(connect, config_file, auth)) as s:
-        sel = f"{prefix}/_node/{node}/ctl/{command}" + (f"?{params}" if params else "")
-        deadline = time.monotonic() + timeout
-        while True:
-            replies = list(s.get(sel, timeout=min(2.0, timeout)))
-            for r in replies:
-                if r.ok is not None:
-                    return json.loads(r.ok.payload.to_bytes())
-                raise TransportError(_error_text(r.err.payload.to_bytes(), node, command))
-            if time.monotonic() > deadline:
-                raise TransportError(f"node '{node}' did not answer {command} on {prefix} within {timeout:g} s")
+            timeout: float = 5.0, auth: dict | None = None, session=None) -> dict:
+    """Send one control request to a node and return its JSON reply (through
+    ``session`` when given, else a session of its own)."""
+    if session is None:
+        with open_session(client_config(connect, config_file, auth)) as s:
+            return request(prefix, node, command, params, timeout=timeout, session=s)
+    sel = f"{prefix}/_node/{node}/ctl/{command}" + (f"?{params}" if params else "")
+    deadline = time.monotonic() + timeout
+    while True:
+        replies = list(session.get(sel, timeout=min(2.0, timeout)))
+        for r in replies:
+            if r.ok is not None:
+                return json.loads(r.ok.payload.to_bytes())
+            raise TransportError(_error_text(r.err.payload.to_bytes(), node, command))
+        if time.monotonic() > deadline:
+            raise TransportError(f"node '{node}' did not answer {command} on {prefix} within {timeout:g} s")
 
 
 def _error_text(payload: bytes, node: str, command: str) -> str:

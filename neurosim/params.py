@@ -10,6 +10,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from .errors import SpecError, did_you_mean
 
 REQUIRED = object()
@@ -264,3 +266,18 @@ def resolve_params(decls: dict[str, Param], given: dict[str, Any], where) -> Par
 
 
 __all__ = ["Param", "ParamValues", "REQUIRED", "resolve_params"]
+
+
+def declarations(decls: dict[str, Param], values) -> list[dict]:
+    """Plain data of a component's parameter declarations and current values (the
+    live view's sliders and fields; ``neurosim list`` gives the same in text)."""
+    out = []
+    for name, d in decls.items():
+        v = values[name] if name in values else None
+        v = v.item() if isinstance(v, np.generic) else v
+        if not isinstance(v, (int, float, str, bool, list, type(None))):
+            v = str(v)
+        out.append({"name": name, "value": v, "type": d.type.__name__, "low": d.low, "high": d.high,
+                    "choices": list(d.choices) if d.choices else None, "runtime": d.runtime, "doc": d.doc,
+                    "unit": d.unit, "expects": d.expectation()})
+    return out

@@ -35,11 +35,20 @@ def view_observers(args, out_dir: Path | None) -> list:
 
 
 def add_view_command(sub) -> None:
-    p = sub.add_parser("view", help="watch a finished run in the browser (neurosim run NET --view: a live one)")
-    p.add_argument("target", metavar="RUN_DIR", help="a run folder (the --out of neurosim run)")
+    p = sub.add_parser("view", help="watch a finished run, or a running node over Zenoh, in the browser "
+                                    "(neurosim run NET --view: a run of this process)")
+    p.add_argument("target", metavar="RUN_DIR|NET.yaml",
+                   help="a run folder (the --out of neurosim run), or the network of a running node")
     p.add_argument("--listen", metavar="HOST:PORT", help="default 127.0.0.1 and a free port")
-    p.add_argument("--rate", type=float, default=30.0, help="steps per second of the replay (default 30)")
+    p.add_argument("--rate", type=float, default=30.0, help="steps per second of a replay (default 30)")
     p.add_argument("--no-browser", action="store_true", help="print the URL only, do not open a browser")
+    g = p.add_argument_group("a running node (NET.yaml)")
+    g.add_argument("--run", help="the run id of the nodes (neurosim launch writes it in OUT/launch.json)")
+    g.add_argument("--connect", action="append", metavar="ENDPOINT", help="a node's endpoint; repeatable")
+    g.add_argument("--auth", metavar="FILE", help="the viewer's (read only) or the operator's credentials")
+    g.add_argument("--zenoh-config", metavar="FILE")
+    g.add_argument("--set", action="append", metavar="K=V", help="the --set of the run (its network's name)")
+    g.add_argument("--timeout", type=float, default=10.0)
     p.set_defaults(func=cmd_view)
 
 
@@ -47,26 +56,37 @@ def cmd_view(args) -> int:
     from ..errors import SpecError
     target = Path(args.target)
     if not target.exists():
-        raise SpecError(f"{target}: no such run folder")
-    if not target.is_dir():
-        raise SpecError(f"{target}: expected a run folder (the --out of neurosim run); to watch a network "
-                        f"as it runs: neurosim run {target} --view")
+        raise SpecError(f"{target}: no such run folder or network file")
     if not 0 < args.rate <= 10000:
         raise SpecError(f"--rate {args.rate:g}: expected steps per second in (0, 10000]")
-    from .model import Replay
     from .serve import ViewServer, announce, parse_listen
     host, port = parse_listen(args.listen)
-    replay = Replay(target, rate=args.rate)
-    server = ViewServer(replay, host, port).start()
+    if target.is_dir():
+        from .model import Replay
+        model = Replay(target, rate=args.rate)
+        what = f"replaying {model.length} steps of {model.spec.name} from {target}"
+    else:
+        if not args.run or not (args.connect or args.zenoh_config):
+            raise SpecError(f"{target}: a network file: to watch its running nodes give --run ID and --connect "
+                            f"ENDPOINT (and --auth FILE); to watch a run of this process: "
+                            f"neurosim run {target} --view")
+        from ..auth import read_auth
+        from ..cli import _overrides
+        from ..spec import load_spec
+        from .remote import RemoteView
+        spec = load_spec(target, _overrides(args.set))
+        model = RemoteView(spec, args.run, args.connect or [], args.zenoh_config,
+                           read_auth(args.auth) if args.auth else None, timeout=args.timeout)
+        what = f"watching run {args.run} of {spec.name} over Zenoh"
+    server = ViewServer(model, host, port).start()
     announce(server, not args.no_browser)
-    print(f"neurosim view: replaying {replay.length} steps of {replay.spec.name} from {target}; Ctrl-C to stop",
-          file=sys.stderr, flush=True)
+    print(f"neurosim view: {what}; Ctrl-C to stop", file=sys.stderr, flush=True)
     try:
         while True:
             time.sleep(0.5)
     except KeyboardInterrupt:
         pass
     finally:
-        replay.close()
+        model.close()
         server.close()
     return 0

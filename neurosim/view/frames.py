@@ -23,6 +23,7 @@ from __future__ import annotations
 import struct
 
 import numpy as np
+from numba import njit
 
 MAGIC = b"NSV1"
 SMALL = 16            # a vector this short is sent exactly (a pose, a few motor values)
@@ -34,18 +35,63 @@ def _pad(b: bytes) -> bytes:
     return b + b"\0" * (-len(b) % 4)
 
 
+@njit(nogil=True, cache=True)
+def _pool_kernel(a, fy, fx, out):
+    """out[r, c] = the value of largest magnitude in block (r, c) of ``a`` (fy × fx
+    cells; NaN cells ignored, NaN where a block has only them)."""
+    H, W = a.shape
+    R, C = out.shape
+    for r in range(R):
+        y1 = min(H, (r + 1) * fy)
+        for c in range(C):
+            x1 = min(W, (c + 1) * fx)
+            hi, lo = -np.inf, np.inf
+            for y in range(r * fy, y1):
+                for x in range(c * fx, x1):
+                    v = a[y, x]
+                    if v > hi:
+                        hi = v
+                    if v < lo:
+                        lo = v
+            if hi < lo:
+                out[r, c] = np.nan
+            elif hi >= -lo:
+                out[r, c] = hi
+            else:
+                out[r, c] = lo
+
+
+@njit(nogil=True, cache=True)
+def _levels_kernel(a, q):
+    """(lo, hi) over the finite values of ``a`` (2-D float32), and ``q`` the
+    levels 0…255 of every value between them (not finite: 0)."""
+    lo, hi = np.inf, -np.inf
+    for v in a.ravel():
+        if np.isfinite(v):
+            if v < lo:
+                lo = v
+            if v > hi:
+                hi = v
+    if not hi >= lo:
+        lo = hi = 0.0
+    scale = 255.0 / (hi - lo) if hi > lo else 0.0
+    flat = q.ravel()
+    i = 0
+    for v in a.ravel():
+        flat[i] = np.uint8(min(255.0, (v - lo) * scale + 0.5)) if np.isfinite(v) and v > lo else 0
+        i += 1
+    return lo, hi
+
+
 def _pool(a: np.ndarray, rows: int, cols: int) -> np.ndarray:
-    """``a`` (2-D) reduced to at most ``rows × cols``: each block by its value of
-    largest magnitude (a single active — or inhibited — cell stays visible)."""
+    """``a`` (2-D float32) reduced to at most ``rows × cols``: each block by its
+    value of largest magnitude (a single active — or inhibited — cell stays visible)."""
     fy, fx = -(-a.shape[0] // rows), -(-a.shape[1] // cols)
     if fy == 1 and fx == 1:
         return a
-    H, W = -(-a.shape[0] // fy) * fy, -(-a.shape[1] // fx) * fx
-    if (H, W) != a.shape:
-        a = np.pad(a, ((0, H - a.shape[0]), (0, W - a.shape[1])))
-    blocks = a.reshape(H // fy, fy, W // fx, fx)
-    hi, lo = blocks.max(axis=(1, 3)), blocks.min(axis=(1, 3))
-    return np.where(hi >= -lo, hi, lo)
+    out = np.empty((-(-a.shape[0] // fy), -(-a.shape[1] // fx)), np.float32)
+    _pool_kernel(a, fy, fx, out)
+    return out
 
 
 def display_array(a: np.ndarray, rows: int, cols: int, slice_: int = -1) -> tuple[int, np.ndarray, int]:
@@ -68,19 +114,9 @@ def display_array(a: np.ndarray, rows: int, cols: int, slice_: int = -1) -> tupl
 
 
 def _levels(a: np.ndarray) -> tuple[float, float, bytes]:
-    finite = np.isfinite(a)
-    if not finite.all():
-        a = np.where(finite, a, np.nan)
-        if not finite.any():
-            return 0.0, 0.0, np.zeros(a.shape, np.uint8).tobytes()
-        lo, hi = float(np.nanmin(a)), float(np.nanmax(a))
-        a = np.where(finite, a, lo)
-    else:
-        lo, hi = float(a.min()), float(a.max())
-    if hi > lo:
-        q = np.rint((a - lo) * (255.0 / (hi - lo)))
-        return lo, hi, q.astype(np.uint8).tobytes()
-    return lo, hi, np.zeros(a.shape, np.uint8).tobytes()
+    q = np.empty(a.shape, np.uint8)
+    lo, hi = _levels_kernel(np.ascontiguousarray(a, np.float32), q)
+    return float(lo), float(hi), q.tobytes()
 
 
 def encode_frames(snap, subscriptions: dict[str, dict], flags: int | None = None) -> bytes:

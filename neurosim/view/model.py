@@ -8,9 +8,10 @@ arrays, and nothing the page does runs during a step. Parameter changes,
 saves and weight reads are queued for the barrier and answered there; while
 paused, the loop waits at the barrier and answers them at once.
 
-Snapshots are taken at most ``snapshot_hz`` times a second (every step when the
-run is slower, or paused and stepped) and the last ones are kept in a ring —
-the time slider's range — of at most ``ring`` snapshots and ``ring_bytes``.
+Snapshots are taken when a page is ready for a frame, at most ``snapshot_hz``
+times a second (every step when paused and stepped), of what the pages show;
+the last ones are kept in a ring — the time slider's range — of at most
+``ring`` snapshots and ``ring_bytes``.
 """
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ import numpy as np
 
 from ..errors import NeurosimError
 from ..loop import Observer
+from ..params import declarations
 from ..yamlio import parse_scalar
 
 REPLY_TIMEOUT_S = 10.0       # a command waits this long for the step barrier
@@ -57,6 +59,15 @@ class ViewModel:
     def command(self, msg: dict) -> dict:
         raise NotImplementedError
 
+    def want(self, page: int, keys) -> None:
+        """A page is ready for a frame of ``keys`` (a live run snapshots on demand)."""
+
+    def forget(self, page: int) -> None:
+        """A page closed."""
+
+    def close(self) -> None:
+        """The server is done with it."""
+
 
 def network_info(spec, net=None, shapes: dict | None = None) -> dict:
     """The page's description of the network: its graph (Graphviz SVG, the
@@ -71,15 +82,9 @@ def network_info(spec, net=None, shapes: dict | None = None) -> dict:
             if gname == name:
                 outs[out] = list(shape)
         params = []
-        if net is not None:
-            grp = net.groups.get(name)
-            decls = getattr(type(grp), "params", {}) if grp is not None else {}
-            for pname, d in decls.items():
-                value = grp.p[pname] if pname in grp.p else None
-                params.append({"name": pname, "value": _plain(value), "type": d.type.__name__,
-                               "low": d.low, "high": d.high, "choices": list(d.choices) if d.choices else None,
-                               "runtime": d.runtime, "doc": d.doc, "unit": d.unit,
-                               "expects": d.expectation()})
+        if net is not None and name in net.groups:
+            grp = net.groups[name]
+            params = declarations(getattr(type(grp), "params", {}), grp.p)
         groups[name] = {"type": g.type, "family": g.type.split(".")[0],
                         "colour": FAMILY_COLOURS.get(g.type.split(".")[0], "#ffffff"),
                         "scale": g.scale, "outputs": outs, "params": params}
@@ -113,10 +118,13 @@ class _Ring:
 class LiveView(Observer, ViewModel):
     """The view of a network run in this process: an observer of its run loop.
 
+    A snapshot is taken only when a page is ready for a frame (it asked, see
+    :meth:`want`), at most ``snapshot_hz`` times a second, and holds only what
+    the pages show: with no page open the run pays one clock read per step.
     ``save_dir``: where the page's *save* writes (the run's ``--save-state``);
     else ``out_dir/checkpoints/step-N``; neither: save is refused."""
 
-    def __init__(self, *, ring: int = 300, ring_bytes: int = 256 << 20, snapshot_hz: float = 60.0,
+    def __init__(self, *, ring: int = 300, ring_bytes: int = 256 << 20, snapshot_hz: float = 40.0,
                  save_dir: Path | None = None, out_dir: Path | None = None, paused: bool = False):
         self.save_dir, self.out_dir = save_dir, out_dir
         self.period = 1.0 / snapshot_hz
@@ -127,6 +135,8 @@ class LiveView(Observer, ViewModel):
         self.viewing: int | None = None       # the ring's index the page looks at (None: the newest)
         self.seq = 0
         self.last_snap = -1.0
+        self.shown_keys: dict[int, frozenset] = {}   # page → the keys it draws
+        self.asked = False                    # a page is ready for a new frame
         self.rate = 0.0
         self.ended: str | None = None
         self.loop = self.net = None
@@ -135,33 +145,50 @@ class LiveView(Observer, ViewModel):
     def bind(self, net) -> None:
         """Look at ``net`` (done by :meth:`start` with the loop's network)."""
         self.net, self.spec = net, net.spec
-        self.keys = [(f"{g}.{o}", g, o) for g, grp in net.groups.items() for o in grp.out]
-        self.nbytes = sum(net.read(g, o).nbytes for _k, g, o in self.keys)
+        self.keys = {f"{g}.{o}": (g, o) for g, grp in net.groups.items() for o in grp.out}
         self.rate_mark = (time.perf_counter(), net.step_count)
+
+    def want(self, page: int, keys) -> None:
+        """A page (the server's id of it) is ready for a frame of ``keys``."""
+        with self.lock:
+            self.shown_keys[page] = frozenset(k for k in keys if k in self.keys)
+            self.asked = True
+
+    def forget(self, page: int) -> None:
+        with self.lock:
+            self.shown_keys.pop(page, None)
 
     # -------------------------------------------------------- the run's thread
     def start(self, loop):
         self.loop = loop
         if self.net is not loop.net:
             self.bind(loop.net)
-        # what the groups hold before the first step (a page opened on a paused run shows it)
-        self._snapshot(time.perf_counter(), self.net.step_count - 1)
 
     def before_step(self, loop, step):
         self._serve()
         while True:   # paused: wait here, answering the page, until run or step
             with self.lock:
-                if not self.paused or loop.stop_reason is not None or self.net.stop_requested:
+                if self.net.stop_requested:    # (Ctrl-C while paused: stop here, not after a step)
+                    loop.request_stop(self.net.stop_requested)
+                if not self.paused or loop.stop_reason is not None:
                     break
                 if self.step_budget > 0:
                     self.step_budget -= 1
                     break
-                self.lock.wait(0.05)
+                # a page that opened, or asks for outputs the paused state was not taken of
+                asked = self.asked and not self._has_shown_keys()
+                if not asked:
+                    self.lock.wait(0.05)
+            if asked:
+                self._snapshot(time.perf_counter(), self.net.step_count - 1)
             self._serve()
 
     def after_step(self, loop, step):
         now = time.perf_counter()
-        if now - self.last_snap >= self.period or self.paused:
+        if now - self.rate_mark[0] >= 1.0:
+            self.rate = (self.net.step_count - self.rate_mark[1]) / (now - self.rate_mark[0])
+            self.rate_mark = (now, self.net.step_count)
+        if self.paused or (self.asked and now - self.last_snap >= self.period):
             self._snapshot(now, step)
 
     def end(self, loop, outcome):
@@ -172,15 +199,19 @@ class LiveView(Observer, ViewModel):
             self.lock.notify_all()
         self._serve()   # (refuse what is left: the run is over)
 
+    def _has_shown_keys(self) -> bool:
+        items = self.ring.items
+        return bool(items) and frozenset().union(*self.shown_keys.values()) <= items[-1].arrays.keys()
+
     def _snapshot(self, now: float, step: int) -> None:
-        arrays = {k: self.net.read(g, o).copy() for k, g, o in self.keys}
+        with self.lock:
+            keys = frozenset().union(*self.shown_keys.values())
+            self.asked = False
+        arrays = {k: self.net.read(*self.keys[k]).copy() for k in keys}
         with self.lock:
             self.seq += 1
-            self.ring.add(Snapshot(self.seq, step, time.time() * 1000.0, arrays), self.nbytes)
-            t0, s0 = self.rate_mark
-            if now - t0 >= 1.0:
-                self.rate = (self.net.step_count - s0) / (now - t0)
-                self.rate_mark = (now, self.net.step_count)
+            self.ring.add(Snapshot(self.seq, step, time.time() * 1000.0, arrays),
+                          sum(a.nbytes for a in arrays.values()))
             self.last_snap = now
             self.lock.notify_all()
 
@@ -228,7 +259,7 @@ class LiveView(Observer, ViewModel):
     # ----------------------------------------------------- the server's threads
     def describe(self) -> dict:
         if self._info is None:
-            shapes = {k: self.net.read(g, o).shape for k, g, o in self.keys}
+            shapes = {k: self.net.read(g, o).shape for k, (g, o) in self.keys.items()}
             self._info = network_info(self.spec, self.net, shapes)
         return {**self._info, "mode": self.mode, "steps": self.loop.steps if self.loop else None}
 
@@ -251,17 +282,6 @@ class LiveView(Observer, ViewModel):
                 return items[-1]
             s = items[max(0, min(self.viewing, len(items) - 1))]
             return Snapshot(s.seq, s.step, s.t_ms, s.arrays, past=True)
-
-    def wait_for(self, seq: int, timeout: float) -> bool:
-        """Wait until a snapshot newer than ``seq`` is taken (tests, benchmark)."""
-        deadline = time.monotonic() + timeout
-        with self.lock:
-            while self.seq <= seq and self.ended is None:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    return False
-                self.lock.wait(left)
-            return self.seq > seq
 
     def command(self, msg: dict) -> dict:
         op = msg.get("op")

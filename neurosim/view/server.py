@@ -38,7 +38,7 @@ STATIC = Path(__file__).parent / "static"
 _WS_GUID = b"258EAFA5-E914-47DA-95CA-C5AB0DC85B11"
 MAX_CLIENT_MESSAGE = 1 << 16    # the page sends commands of a few hundred bytes
 IN_FLIGHT = 2                   # frame sets sent and not yet acknowledged by the page
-MAX_FPS = 60.0
+MAX_FPS = 40.0                  # frame sets a page gets per second, at most
 _TYPES = {".html": "text/html; charset=utf-8", ".js": "text/javascript; charset=utf-8",
           ".css": "text/css; charset=utf-8"}
 
@@ -300,6 +300,10 @@ class _Client:
                     self.send_json({"type": "status", **self.model.status()})
                 if not ready:
                     continue
+                with self.cond:
+                    keys = list(self.subscriptions)
+                if keys:
+                    self.model.want(id(self), keys)
                 snap = self.model.shown()
                 if snap is None or (snap.seq == self.seq and not self.force):
                     continue
@@ -324,6 +328,7 @@ class _Client:
                 return
             self.closed = True
             self.cond.notify_all()
+        self.model.forget(id(self))
         try:
             self.sock.shutdown(socket.SHUT_RDWR)
         except OSError:

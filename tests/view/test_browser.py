@@ -99,7 +99,7 @@ def _paused_at(page, view):
 
 
 def test_the_page_shows_the_graph_with_moving_thumbnails(browser, tmp_path):
-    with live(tmp_path, paused=True) as (view, _):
+    with live(tmp_path, paused=True, overrides={"step": 0.002}) as (view, _):
         page = _open(browser, view.server.url)
         groups = page.eval_on_selector_all("#graph g.node", "ns => ns.map(n => n.dataset.group)")
         assert set(groups) == {"robot", "camera", "template", "views"}

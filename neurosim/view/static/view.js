@@ -7,14 +7,13 @@
 
 const token = new URL(import.meta.url).searchParams.get("token");
 const $ = (id) => document.getElementById(id);
-const SVGNS = "http://www.w3.org/2000/svg";
 const HISTORY = 300;                 // values of a small vector kept for its lines
 
 // state, also read by the tests and the benchmark (window.neurosimView)
 const view = {
   info: null, status: null, selected: null, pending: null,
   thumbs: {}, outputs: {}, slices: {}, lines: {}, frames: 0, drawn: 0, latencies: [],
-  lastStep: -1, replies: [], weights: null,
+  lastStep: -1, lastSeq: -1, replies: [], weights: null,
 };
 window.neurosimView = view;
 
@@ -26,6 +25,7 @@ for (let i = 0; i < 256; i++) {
   for (let c = 0; c < 3; c++) LUT[4 * i + c] = STOPS[k][c] + f * (STOPS[k + 1][c] - STOPS[k][c]);
   LUT[4 * i + 3] = 255;
 }
+const LUT32 = new Uint32Array(LUT.buffer);   // (one RGBA word per level, in the machine's byte order)
 const LINE_COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2"];
 
 // ------------------------------------------------------------------ frames
@@ -52,16 +52,18 @@ function decode(buf) {
   return msg;
 }
 
+function fit(canvas, w, h) {     // (resizing a canvas clears it: only when it changes)
+  if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
+}
+
 function drawHeat(canvas, f) {
-  const ctx = canvas.getContext("2d");
-  ctx.imageSmoothingEnabled = false;
-  ctx.clearRect(0, 0, canvas.width, canvas.height);
-  if (f.rows === 1 && canvas.height > 8) return drawBars(canvas, f);
-  const img = new ImageData(f.cols, f.rows);
-  for (let i = 0; i < f.data.length; i++) img.data.set(LUT.subarray(4 * f.data[i], 4 * f.data[i] + 4), 4 * i);
-  const off = new OffscreenCanvas(f.cols, f.rows);
-  off.getContext("2d").putImageData(img, 0, 0);
-  ctx.drawImage(off, 0, 0, canvas.width, canvas.height);
+  const want = canvas.want || { w: canvas.width, h: canvas.height };
+  if (f.rows === 1 && want.h > 8) { fit(canvas, want.w, want.h); return drawBars(canvas, f); }
+  // one canvas pixel per value; the page's CSS size scales it (no resampling here)
+  fit(canvas, f.cols, f.rows);
+  const img = new ImageData(f.cols, f.rows), px = new Uint32Array(img.data.buffer);
+  for (let i = 0; i < f.data.length; i++) px[i] = LUT32[f.data[i]];
+  canvas.getContext("2d").putImageData(img, 0, 0);
 }
 
 function drawBars(canvas, f) {
@@ -76,6 +78,7 @@ function drawBars(canvas, f) {
 }
 
 function drawLines(canvas, key, f) {
+  if (canvas.want) fit(canvas, canvas.want.w, canvas.want.h);
   const hist = view.lines[key] || (view.lines[key] = []);
   const last = hist.length ? hist[hist.length - 1] : null;
   if (!last || last.step !== view.shownStep) hist.push({ step: view.shownStep, v: Array.from(f.data) });
@@ -146,10 +149,13 @@ function paint() {
   }
   view.drawn++;
   view.lastStep = msg.step;
-  const latency = Date.now() - msg.t_ms;
-  if (!(msg.flags & 1)) { view.latencies.push(latency); if (view.latencies.length > 1000) view.latencies.shift(); }
+  // step-to-screen: of a new snapshot of the newest step (not a resend, not the history)
+  const fresh = !(msg.flags & 1) && msg.seq > view.lastSeq;
+  const latency = fresh ? Date.now() - msg.t_ms : -1;
+  view.lastSeq = Math.max(view.lastSeq, msg.seq);
+  if (fresh) { view.latencies.push(latency); if (view.latencies.length > 1000) view.latencies.shift(); }
   $("status").dataset.step = msg.step;
-  send({ op: "ack", latency_ms: msg.flags & 1 ? -1 : latency });
+  send({ op: "ack", latency_ms: latency });
 }
 
 // ------------------------------------------------------------------ graph
@@ -159,6 +165,9 @@ function build(info) {
   document.title = `${info.network} — neurosim view`;
   const graph = $("graph");
   graph.innerHTML = info.svg.slice(info.svg.indexOf("<svg"));
+  const overlay = document.createElement("div");
+  overlay.id = "thumbs";
+  graph.appendChild(overlay);
   for (const node of graph.querySelectorAll("g.node")) {
     const name = node.querySelector("title").textContent;
     const g = info.groups[name];
@@ -171,16 +180,31 @@ function build(info) {
     const bottom = Math.max(...Array.from(node.querySelectorAll("text"), (t) => parseFloat(t.getAttribute("y"))));
     const x = box.x + 6, y = bottom + 5, w = box.width - 12, h = box.y + box.height - y - 5;
     if (w < 8 || h < 8) continue;
-    const fo = document.createElementNS(SVGNS, "foreignObject");
-    for (const [k, v] of Object.entries({ x, y, width: w, height: h })) fo.setAttribute(k, v);
+    // an HTML canvas over the picture, not inside it: drawing it then repaints the
+    // canvas alone, not the whole SVG
     const c = document.createElement("canvas");
     c.className = "thumb"; c.id = `thumb-${name}`; c.width = Math.round(w); c.height = Math.round(h);
-    c.style.width = `${w}px`; c.style.height = `${h}px`;
-    fo.appendChild(c);
-    node.appendChild(fo);
+    c.want = { w: c.width, h: c.height };
+    c.place = { node, x, y, w, h };
+    overlay.appendChild(c);
     view.thumbs[key] = c;
   }
+  placeThumbs();
+  new ResizeObserver(placeThumbs).observe(graph);
   subscribe();
+}
+
+function placeThumbs() {
+  // the SVG's user units to the page's pixels, relative to the graph's box
+  const svg = $("graph").querySelector("svg"), frame = $("graph").getBoundingClientRect();
+  if (!svg) return;
+  for (const c of Object.values(view.thumbs)) {
+    const m = c.place.node.getScreenCTM();
+    const left = m.a * c.place.x + m.c * c.place.y + m.e - frame.left + $("graph").scrollLeft;
+    const top = m.b * c.place.x + m.d * c.place.y + m.f - frame.top + $("graph").scrollTop;
+    Object.assign(c.style, { left: `${left}px`, top: `${top}px`, width: `${m.a * c.place.w}px`,
+                             height: `${m.d * c.place.h}px` });
+  }
 }
 
 function firstKey(group) {
@@ -194,8 +218,8 @@ function subscribe() {
     const k = keys[key] || (keys[key] = { w: 1, h: 1, slice: view.slices[key] ?? -1 });
     k.w = Math.max(k.w, w); k.h = Math.max(k.h, h);
   };
-  for (const [key, c] of Object.entries(view.thumbs)) want(key, c.width, c.height);
-  for (const [key, c] of Object.entries(view.outputs)) want(key, c.width, c.height);
+  for (const [key, c] of Object.entries(view.thumbs)) want(key, c.want.w, c.want.h);
+  for (const [key, c] of Object.entries(view.outputs)) want(key, c.want.w, c.want.h);
   send({ op: "subscribe", keys });
 }
 
@@ -224,6 +248,8 @@ function select(name) {
     const small = shape.length <= 1 && n <= 16;
     c.width = 400;
     c.height = small ? 120 : shape.length === 1 ? 100 : Math.max(40, Math.min(400, Math.round(400 * shape[0] / shape[1])));
+    c.want = { w: c.width, h: c.height };
+    c.style.height = `${c.height}px`;
     c.addEventListener("click", (ev) => clickNeuron(name, key, shape, c, ev));
     sec.appendChild(c);
     const scale = document.createElement("div");
@@ -277,6 +303,8 @@ function drawWeights(msg) {
     const c = document.createElement("canvas");
     c.className = "weights"; c.id = `weights-${key}`;
     c.width = 200; c.height = f.rows === 1 ? 60 : Math.max(20, Math.min(200, Math.round(200 * f.rows / f.cols)));
+    c.want = { w: c.width, h: c.height };
+    c.style.height = `${c.height}px`;
     drawHeat(c, f);
     panel.appendChild(c);
     panel.appendChild(lab);
@@ -294,7 +322,7 @@ function paramsPanel(group, g) {
     const lab = document.createElement("label");
     const title = `${p.name}${p.unit ? ` (${p.unit})` : ""}`;
     lab.title = `${p.doc || ""} — ${p.expects}`;
-    if (!p.runtime || view.info.mode !== "live") {
+    if (!p.runtime || view.info.mode === "replay") {
       lab.className = "fixed";
       lab.textContent = `${title} = ${JSON.stringify(p.value)}`;
       box.appendChild(lab);
