@@ -793,7 +793,9 @@ def launch(network_file: Path, spec: NetworkSpec, *, steps: int | None, out_dir:
                          for n in nodes},
                "recordings": {k: v for m in manifests.values() for k, v in m.get("recordings", {}).items()},
                "timings_us": {k: v for m in manifests.values() for k, v in m.get("timings_us", {}).items()
-                              if k in m.get("groups", [])}}
+                              if k in m.get("groups", [])},
+               "start_step": min((m.get("end_step", 0) - m.get("steps", 0) for m in manifests.values()), default=0),
+               "spec": spec.to_data()}   # (the resolved network: `neurosim view OUT` replays from it)
     (out_dir / "manifest.json").write_text(json.dumps(summary, indent=1, default=str))
     failed = {n: c for n, c in codes.items() if c}
     if failed:
