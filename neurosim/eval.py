@@ -229,6 +229,100 @@ def winners_to_noise_ratio(A, k: int = 3) -> float:
     return float(np.mean(ratio[np.isfinite(ratio)])) if np.isfinite(ratio).any() else float("inf")
 
 
+# Issue 19: 3WD and MAP rank the *learned* places against each other, so a model
+# that learns few places is never far from "the nearest learned place" and scores
+# well (one place: 3WD = MAP = 1 exactly). The two measures below do not depend on
+# the learned places alone: how many were learned, and how many query positions
+# are answered by a place learned near them.
+
+#: default radius of :func:`coverage` (m): 2 · d_learn = 1.86 m of
+#: ../shared/papers/002_6d8cf0c345f63bc2.txt sect. V-A / VI-A — learning panoramas
+#: are d_learn = 0.93 m apart and a place is learned at most every other one ("an
+#: intermediate panorama has to be used to test the recognition": 34 places at
+#: most), so 1.86 m is the finest spacing of places the protocol allows. A
+#: winner within it is the nearest place or a neighbour of it; a model whose
+#: places are sparser than that cannot cover every position, however well it
+#: ranks the few it has.
+COVERAGE_RADIUS = 1.86
+
+
+def places_learned(recruited) -> int:
+    """The number of places a model learned: the steps at which a place was
+    recruited, from the per-step flags ``recruited`` (a sequence of 0/1 or
+    booleans, one per learning step, e.g. ``places.out["recruited"][0]``). A
+    2-D array counts one row per place (the positions where they were learned)."""
+    r = np.asarray(recruited)
+    if r.ndim == 2:
+        return int(r.shape[0])
+    if r.ndim > 2:
+        raise NeurosimError(f"places_learned: expected per-step flags (n,) or place positions (n, d), got {r.shape}")
+    return int(np.count_nonzero(r))
+
+
+def _positions(x, what: str) -> np.ndarray:
+    a = np.asarray(x, float)
+    if a.ndim == 1:
+        a = a[:, None]                       # positions along a line (route metres, frame numbers)
+    if a.ndim != 2:
+        raise NeurosimError(f"{what}: expected positions (n,) or (n, d), got shape {a.shape}")
+    return a[:, :2]
+
+
+def winner_positions(A, place_positions, min_activity: float = 0.0) -> np.ndarray:
+    """The position of the place that wins each query: row q is
+    ``place_positions[argmax_k A[q, k]]``, the position where that place was
+    **recruited** (not the centroid of the positions where it won during
+    learning: the centroid is made by the model's own answers, so a model that
+    confuses places drags them towards where it confuses them — the single place
+    of a one-place model would sit mid-route and "cover" the middle — and it can
+    fall where no image was ever learned; the recruitment position is fixed by
+    the learning protocol alone and is the position 3WD and MAP use, "the
+    position where they were originally learned", sect. VII-B).
+
+    No place wins — the row is NaN — when the highest activity is ≤
+    ``min_activity`` (default 0: a silent layer), not finite, or reached by
+    more than one place (a tie: the competition picks none; e.g. all places
+    saturated at the same level). ``A`` (n_query, n_places); ``place_positions``
+    (n_places,) or (n_places, d). Returns (n_query, min(d, 2)) float."""
+    A = np.asarray(A, float)
+    P = _positions(place_positions, "winner_positions")
+    if A.ndim != 2 or A.shape[1] != P.shape[0]:
+        raise NeurosimError(f"winner_positions: activities {A.shape} for {P.shape[0]} learned places")
+    out = np.full((A.shape[0], P.shape[1]), np.nan)
+    if A.shape[1] == 0 or A.shape[0] == 0:
+        return out
+    Af = np.where(np.isfinite(A), A, -np.inf)
+    top = Af.max(axis=1)
+    best = np.argmax(Af, axis=1)
+    single = (Af == top[:, None]).sum(axis=1) == 1
+    wins = np.isfinite(top) & (top > min_activity) & single
+    out[wins] = P[best[wins]]
+    return out
+
+
+def coverage(winner_positions, query_positions, radius: float = COVERAGE_RADIUS) -> float:
+    """The fraction of the queries (the steps at which the model answers) whose
+    winning place was learned within ``radius`` of the query's true position:
+    mean over q of [‖w_q − x_q‖ ≤ radius], with ``winner_positions`` w (n, d) as
+    :func:`winner_positions` gives them (the recruitment position of the
+    winner) and x the ``query_positions`` (n, d); a query where no place wins
+    (a NaN row) counts as not covered. In [0, 1], higher is better; 0 for no
+    queries. Unlike 3WD and MAP it cannot be won by learning few places: a
+    model with one place covers at most the queries within ``radius`` of it.
+    ``radius``: :data:`COVERAGE_RADIUS` (1.86 m, 2 · d_learn of the context
+    paper) by default, in the units of the positions (frames on Nordland)."""
+    W = _positions(winner_positions, "coverage")
+    X = _positions(query_positions, "coverage")
+    if W.shape != X.shape:
+        raise NeurosimError(f"coverage: winner positions {W.shape} and query positions {X.shape} differ")
+    if not radius >= 0:
+        raise NeurosimError(f"coverage: radius must be ≥ 0, got {radius}")
+    if W.shape[0] == 0:
+        return 0.0
+    d = np.sqrt(((W - X) ** 2).sum(axis=1))          # NaN where no place won: NaN ≤ r is False
+    return float(np.mean(np.where(np.isnan(d), False, d <= radius)))
+
+
 # ------------------------------------------------------------------ baselines
 # The two image baselines every place-recognition result is printed beside
 # (issue 19): a single patch-normalised image compared by the sum of absolute

@@ -14,6 +14,16 @@ learns: at most every other one).
 - Experiment 2: the six models at v = 0.8 (Cxt_LP, Cxt_L, Cxt_P, Stack_L, Stack_P,
   LPMP = the local pathway cxt_base.yaml): 3WD, MAP, WNR (neurosim.eval, sect.
   VII-B) on the exploration panoramas, and the framerate (images/s) over time.
+  Beside them (issue 19; not in the paper), two measures that cannot be won by
+  learning few places: the places learned, and the coverage
+  (``neurosim.eval.coverage``) — the fraction of exploration panoramas whose
+  winning place cell was recruited within ``coverage_radius`` of the panorama's
+  position (no winner: not covered), the radius 2 learning steps, the finest
+  spacing of places the protocol allows (a place at most every other learning
+  panorama): 2 · d_learn = 1.86 m (3.72 m with ``--quick``), 2 frames on
+  Nordland. A model with few places gets 3WD and MAP near their best (one place:
+  both exactly 1) but a low coverage. The verdict lists both per model, the
+  coverage of each combined model tested against LPMP's.
 
 - Experiment 2 on Nordland (``nordland_experiment2``): learn on the summer
   traverse, explore the winter one (frames ``--nordland-start`` … + ``--nordland-frames``,
@@ -29,8 +39,8 @@ learns: at most every other one).
   (``neurosim.data.data_root()/nordland``).
 
 ``python scripts/context_variants.py --out DIR [--quick] [--no-nordland]`` prints
-the verdict of the paper's claims (``verdict.py``; progress goes to stderr) and
-writes results.json, exp1.png, exp2_scores.png, exp2_framerate.png. ``--quick``: 600×120
+the verdict of the paper's claims (``verdict.py``; progress and the table of places
+learned, coverage, 3WD, MAP and WNR per model go to stderr) and writes results.json, exp1.png, exp2_scores.png, exp2_framerate.png. ``--quick``: 600×120
 panoramas, 176-px images, twice the spacings, 150 Nordland frames (300 full).
 
 Calibration (not in the paper): the gist recognition threshold RT_g = 0.5
@@ -88,7 +98,7 @@ def overrides(s: dict, phase: str, **params) -> dict:
 
 def learn_phase(net_name: str, s: dict, **params):
     net = build(load_spec(NETS / f"{net_name}.yaml", overrides(s, "learn", **params), record=[]), seed=0)
-    xs, dts, counts, learned_at = [], [], [], []
+    xs, dts, counts, learned_at, recruited = [], [], [], [], []
     while True:
         t = time.perf_counter()
         try:
@@ -103,12 +113,13 @@ def learn_phase(net_name: str, s: dict, **params):
         pl = net.groups["places"]
         x = float(net.groups["robot"].out["pose"][0])
         xs.append(x)
-        if pl.out["recruited"][0]:
+        recruited.append(bool(pl.out["recruited"][0]))
+        if recruited[-1]:
             learned_at.append(x)
         counts.append(int(pl.active))
         if len(xs) >= net.groups["robot"].length():
             break
-    return net, {"x": xs, "dt": dts, "places": counts, "learned_at": learned_at}
+    return net, {"x": xs, "dt": dts, "places": counts, "learned_at": learned_at, "recruited": recruited}
 
 
 def explore_phase(net_name: str, learned, s: dict, **params):
@@ -139,6 +150,9 @@ def explore_phase(net_name: str, learned, s: dict, **params):
 NORDLAND_PARAMS = {"view_width": 64, "n_views": 1, "kappa": 2, "gist": "profgab", "alpha": 1.0,
                    "dog_sigma1": 2.0, "dog_sigma2": 1.0, "n_poi": 8, "r_small": 1.0, "r_big": 6.0,
                    "rhotheta": [8, 2], "places": 256, "contexts": 256, "gists": 1024, "landmarks": 4096}
+#: coverage radius on Nordland (frames): 2 learning steps as on the route (a place at most every
+#: other frame), which is also the ± tolerance of the project's place-recognition protocol
+NORDLAND_RADIUS = float(ev.TOLERANCE)
 
 
 def _resolved(name: str) -> dict:
@@ -209,12 +223,13 @@ def nordland_experiment2(folder: Path, start: int, frames: int, vigilance: float
     for label, name in MODELS.items():
         path = nordland_network(name, folder)
         net = build(load_spec(path, {"season": "summer", "range": rng, "vigilance": vigilance}, record=[]), seed=0)
-        learned_at, dts = [], []
+        learned_at, dts, recruited = [], [], []
         for f in range(frames):
             t = time.perf_counter()
             net.step()
             dts.append(time.perf_counter() - t)
-            if net.groups["places"].out["recruited"][0]:
+            recruited.append(bool(net.groups["places"].out["recruited"][0]))
+            if recruited[-1]:
                 learned_at.append(f)
         only = {g for g in STATEFUL if g in net.groups}
         arrays, meta = net.get_state(only)
@@ -235,7 +250,7 @@ def nordland_experiment2(folder: Path, start: int, frames: int, vigilance: float
         A = np.array(act)
         q = np.c_[np.arange(frames, dtype=float), np.zeros(frames)]
         P = np.c_[np.array(learned_at, float), np.zeros(len(learned_at))]
-        sc = {"places": int(n_places)}
+        sc = {"places": ev.places_learned(recruited), **coverage_scores(A, q, P, NORDLAND_RADIUS)}
         if n_places > 3:
             sc["3WD"] = ev.three_winners_distance(A, q, P)
             sc["MAP"] = ev.mean_average_precision(A, q, P)
@@ -246,6 +261,8 @@ def nordland_experiment2(folder: Path, start: int, frames: int, vigilance: float
         res[label] = sc
         print(f"  nordland {label:8s}: " + ", ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}"
                                                      for k, v in sc.items()), file=sys.stderr, flush=True)
+    print(score_table(res, f"experiment 2, Nordland frames {rng[0]}–{rng[1]}", " fr"), file=sys.stderr,
+          flush=True)
     res["ordering"] = ordering({k: v for k, v in res.items() if k in MODELS}, framerate=False)
     return res
 
@@ -275,7 +292,8 @@ def experiment2(s):
         A = ex["act"]
         q = np.c_[ex["x"], np.zeros(len(ex["x"]))]
         P = np.c_[pos, np.zeros(len(pos))]
-        sc = {"places": int(len(pos))}
+        sc = {"places": ev.places_learned(lr["recruited"]),
+              **coverage_scores(A, q, P, 2 * s["d_learn"])}
         if len(pos) > 3:
             sc["3WD"] = ev.three_winners_distance(A, q, P)
             sc["MAP"] = ev.mean_average_precision(A, q, P)
@@ -292,7 +310,33 @@ def experiment2(s):
         print(f"  exp2 {label:8s}: " + ", ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}"
                                                  for k, v in sc.items() if k != "framerate_over_time"),
               file=sys.stderr, flush=True)
+    print(score_table(res, "experiment 2, synthetic route", "m"), file=sys.stderr, flush=True)
     return res
+
+
+def coverage_scores(A, q, P, radius: float) -> dict:
+    """The coverage of a model's answers (``neurosim.eval.coverage``: the winner's
+    recruitment position within ``radius`` of the query's), the radius and the
+    queries no place won (a silent layer or a tie at the top)."""
+    W = ev.winner_positions(A, P) if len(P) else np.full((len(q), 2), np.nan)
+    return {"coverage": ev.coverage(W, q, radius), "coverage_radius": float(radius),
+            "queries": int(len(q)), "queries_without_winner": int(np.isnan(W[:, 0]).sum())}
+
+
+def score_table(res: dict, title: str, unit: str) -> str:
+    """Places learned and coverage beside 3WD / MAP / WNR, one line per model."""
+    rows = [k for k in MODELS if k in res]
+    r = next((res[k]["coverage_radius"] for k in rows if "coverage_radius" in res[k]), None)
+    cov = f"cover≤{r:g}{unit}" if r is not None else "coverage"
+    lines = [f"  {title}", f"    {'model':8s} {'places':>6s} {cov:>12s} {'3WD':>7s} {'MAP':>6s} {'WNR':>6s}"]
+
+    def f(v, w, d):
+        return f"{v:{w}.{d}f}" if isinstance(v, (int, float)) else f"{'n/a':>{w}s}"
+    for k in rows:
+        sc = res[k]
+        lines.append(f"    {k:8s} {sc['places']:6d} {f(sc.get('coverage'), 12, 3)} {f(sc.get('3WD'), 7, 3)} "
+                     f"{f(sc.get('MAP'), 6, 3)} {f(sc.get('WNR'), 6, 3)}")
+    return "\n".join(lines)
 
 
 def ordering(res: dict, framerate: bool = True) -> dict:
@@ -381,7 +425,7 @@ def main(argv=None) -> int:
         nord = nordland_experiment2(out, args.nordland_start,
                                     args.nordland_frames or (150 if args.quick else 300))
     res = {"quick": args.quick, "settings": s, "experiment1": e1, "experiment2": e2, "ordering": order,
-           "nordland": nord, "seconds": time.perf_counter() - t0}
+           "nordland": nord, "coverage": COVERAGE_DOC, "seconds": time.perf_counter() - t0}
     try:
         plots(out, e1, e2, vig)
     except ImportError:
@@ -405,6 +449,14 @@ ALMOST_ALL = 0.8
 ALMOST_CONSTANT = 0.8
 #: sect. VIII: "a framerate of 2.5 images/sec" is acceptable on a robot
 FRAMERATE_OK = 2.5
+#: what the coverage of results.json is (issue 19; not in the paper)
+COVERAGE_DOC = {
+    "definition": "fraction of the exploration queries whose winning place cell (argmax of the activities; "
+                  "none when the top activity is 0 or tied) was recruited within coverage_radius of the query's "
+                  "position; a query without a winner is not covered (neurosim.eval.coverage)",
+    "radius": "2 learning steps, the finest spacing of places the protocol allows: 2 d_learn on the route "
+              "(1.86 m full, 3.72 m quick), 2 frames on Nordland",
+}
 
 
 def _ratio(sc: dict):
@@ -442,6 +494,32 @@ def _ordering_claims(sc: dict, prefix: str, where: str) -> list:
     ]
 
 
+def _coverage_claims(sc: dict, prefix: str, unit: str) -> list:
+    """Per model, the places learned and the coverage (issue 19, not in the paper):
+    the places without a test; the coverage of each combined model tested ≥ LPMP's
+    (a 3WD / MAP better than LPMP's that covers fewer positions is won by answering
+    from few, far places), LPMP's without a test."""
+    out = []
+    ref = sc.get("LPMP", {}).get("coverage")
+    basis = ("not in the paper (issue 19): a model that beats LPMP on 3WD / MAP must answer from places "
+             "learned near the query at least as often as LPMP")
+    for k in MODELS:
+        m = sc.get(k)
+        if not m:
+            continue
+        r = m.get("coverage_radius")
+        out.append(V.Claim(f"{prefix}{k} places learned", m.get("places"), "places", V.NEUTRAL,
+                           says="3WD and MAP rank the learned places only: read them beside this count"))
+        name = f"{prefix}{k} coverage (winner within {r:g} {unit})" if r is not None else f"{prefix}{k} coverage"
+        if k == "LPMP":
+            out.append(V.Claim(name, m.get("coverage"), "", V.HIGHER,
+                               says="the reference of the combined models' coverage"))
+        else:
+            out.append(V.Claim(name, m.get("coverage"), "", V.HIGHER,
+                               V.at_least(ref, "LPMP, the local pathway alone"), basis))
+    return out
+
+
 def claims(e1: dict, e2: dict, nord: dict) -> list:
     """The claims of experiments 1 and 2 of ../shared/papers/002_6d8cf0c345f63bc2.txt
     (sect. VI-B, VII-C, VIII) on the synthetic route, and the Fig. 5 orderings
@@ -462,6 +540,7 @@ def claims(e1: dict, e2: dict, nord: dict) -> list:
                 "sect. VI-B, Fig. 4"),
     ]
     out += _ordering_claims(e2, "Exp. 2 ", "sect. VII-C, Fig. 5")
+    out += _coverage_claims(e2, "Exp. 2 ", "m")
     r_lp = _ratio(e2["Cxt_LP"])
     falling = [r for r in (_ratio(e2[k]) for k in ("Cxt_P", "Stack_L", "Stack_P", "LPMP")) if r is not None]
     out += [
@@ -478,6 +557,7 @@ def claims(e1: dict, e2: dict, nord: dict) -> list:
     if "frames" in nord:
         out += [c for c in _ordering_claims(nord, "Nordland: ", "Fig. 5 claims, on Nordland (not in the paper)")
                 if "3WD, worst" in c.name or "WNR" in c.name]
+        out += _coverage_claims(nord, "Nordland: ", "frames")
     return out
 
 

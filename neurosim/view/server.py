@@ -231,7 +231,12 @@ class _Client:
     def run(self) -> None:
         sender = threading.Thread(target=self._sender, name="neurosim-view-send", daemon=True)
         try:
-            self.send_json({"type": "info", **self.model.describe()})
+            try:
+                info = self.model.describe()
+            except Exception as e:   # (e.g. no Graphviz to draw the network: the page says so)
+                self.send_json({"type": "error", "error": str(e)})
+                return
+            self.send_json({"type": "info", **info})
             sender.start()
             while not self.closed:
                 op, data = self._read_message()
