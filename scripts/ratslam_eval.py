@@ -29,7 +29,36 @@ files must be in the data root: a one-line error naming them otherwise).
   exact poses (TP: the matched template was created within ``radius`` m).
 - tuc-corridor: the back end alone (pose cells + experience map) on the wheel
   odometry with the recorded loop proposals as view-cell matches; trajectory
-  error of the experience map after a rigid alignment, with and without loops.
+  error of the experience map after a rigid alignment (rotation + translation:
+  the map's origin and frame are arbitrary), with and without loops, and a
+  diagnostic run fed only the proposals the ground truth says are right (ends
+  within 3 m, passed in the same direction). Every loop closure made is
+  classified the same way (``tuc_closures.png``). Why loops make the map worse
+  here: the proposals, not the back end. In the quick window (rows 0:6,000)
+  51 % of the proposals join places more than 3 m apart (the corridor repeats
+  itself; 42 of the 68 closures are false, a run of them 86 m off), and the
+  only returns to a place there are passes in the *opposite* direction (15
+  closures; the 11 same-direction ones join experiences seconds apart, the
+  robot standing at the start) — it goes down the corridor and back, and a
+  proposal carries no relative heading, so RatSLAM links them as if the robot
+  faced the same way: a 180° facing error that folds the map into a few
+  metres, which the rigid alignment then centres on the ground truth's
+  centroid (x ≈ −20 m). Either kind alone does it (measured: only the true
+  proposals, opposite ones included, RMSE 41.7 m; only the same-direction
+  ones, false included, 32.5 m); with the true same-direction ones alone it is
+  9.61 m against 9.65 m without loops, because the quick window holds no
+  return to a place passed the same way. Over the whole log (RMSE): 48.2 m
+  with the proposals, 59.6 m of odometry alone, 13.4 m (8.9 m on the final
+  map) with the true same-direction ones (the claim holds there, mean 42.0 m
+  against 50.8 m, with 39 opposite-direction and 122 false closures among
+  478). A threshold on the proposals' similarity, tried on rows 11,346: as a
+  calibration range, does not make the loops beat the odometry there (σ = 0.7:
+  RMSE 35.8 m against 33.3 m; σ ≥ 0.8 leaves no closure), so every proposal is
+  kept (σ = 0). Odometry scale (Σ link lengths 223.7 m against 219.4 m of
+  ground-truth path in the quick window), time step (every 5th row of the
+  10 Hz log, dt = 0.5 s), the relaxation (OpenRatSLAM's γ = 0.5, 20 sweeps) and
+  the feeding of the proposals (t1 now, t2 earlier; the GT of both ends agrees
+  with the closures made) were checked and are not the cause.
 
 Prints the verdict of the paper's claims (``verdict.py``) and writes
 ``results.json`` and PNG figures into the output folder (default
@@ -515,27 +544,184 @@ def _tuc_spec(out: Path, rng, threshold: float, label: str, environment: str = "
     return path
 
 
+#: a proposal or a loop closure is true when the ground-truth positions of its two ends lie within this
+#: radius (tuc_corridor/SOURCE.txt: "e.g. 1-3 m"); its two passes go the same way when the ground-truth
+#: headings differ by less than 90°
+TUC_RADIUS = 3.0
+#: a revisit is a return to a place (within TUC_RADIUS, same direction) after at least this much ground-truth
+#: path, so that standing still is not one
+TUC_RETURN_PATH = 10.0
+#: kinds of a proposal or closure, by the ground truth of its two ends
+TRUE_SAME, TRUE_OPPOSITE, FALSE = "true_same_direction", "true_opposite_direction", "false"
+KINDS = (TRUE_SAME, TRUE_OPPOSITE, FALSE)
+
+
+def pair_kinds(gt_a, gt_b, radius: float = TUC_RADIUS) -> np.ndarray:
+    """Per pair of ground-truth poses (x, y, yaw) rows: 0 = true and the same direction,
+    1 = true but opposite directions (|Δyaw| ≥ 90°), 2 = false (farther than ``radius``)."""
+    a, b = np.atleast_2d(np.asarray(gt_a, float)), np.atleast_2d(np.asarray(gt_b, float))
+    near = np.hypot(a[:, 0] - b[:, 0], a[:, 1] - b[:, 1]) <= radius
+    dyaw = np.abs((a[:, 2] - b[:, 2] + np.pi) % (2 * np.pi) - np.pi)
+    return np.where(near, np.where(dyaw < np.pi / 2, 0, 1), 2)
+
+
+def _kind_counts(k: np.ndarray) -> dict:
+    return {name: int(np.sum(k == i)) for i, name in enumerate(KINDS)}
+
+
+def proposal_kinds(log) -> np.ndarray:
+    """Kind (:func:`pair_kinds`) of every row of a built ``io.tuc_log``'s loops table
+    (steps × rows; −1 for padding and for proposals pointing before the range)."""
+    loops = log._columns["loops"]
+    here = np.repeat(log._columns["pose"][:, None, :], loops.shape[1], axis=1)
+    valid = loops[:, :, 2] >= 0
+    kinds = np.full(loops.shape[:2], -1, np.int64)
+    if valid.any():
+        then = log.log.gt_pose_at(loops[:, :, 0][valid].astype(np.float64))
+        kinds[valid] = pair_kinds(here[valid], then)
+    return kinds
+
+
+def keep_proposals(log, keep: np.ndarray) -> None:
+    """Turn down the proposals of a built ``io.tuc_log`` where ``keep`` (steps × rows)
+    is False (their step of t2 becomes −1: the view cells skip them)."""
+    log._columns["loops"][:, :, 2][~keep] = -1.0
+
+
+def closure_kinds(tr: dict) -> np.ndarray:
+    """Kind of each loop closure of a traced run (``map.action`` 2): the ground truth
+    now against the ground truth when the experience it closes on was created."""
+    act, cur, gt = tr["map.action"], tr["map.current"], tr["log.pose"]
+    created = {}
+    for k in np.flatnonzero(act == 1):
+        created.setdefault(int(cur[k]), int(k))
+    ks = np.flatnonzero(act == 2)
+    if not ks.size:
+        return np.zeros(0, np.int64)
+    then = np.array([created.get(int(cur[k]), int(k)) for k in ks])
+    return pair_kinds(gt[ks], gt[then])
+
+
+def same_direction_revisits(gt, radius: float = TUC_RADIUS, min_path: float = TUC_RETURN_PATH) -> int:
+    """Steps whose ground-truth place was passed before in the same direction, at
+    least ``min_path`` metres of ground-truth path earlier: the steps where a
+    correct (RatSLAM-directional) loop closure can happen at all."""
+    gt = np.asarray(gt, float)
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(gt[:, :2], axis=0).T))])
+    n = 0
+    for k in range(len(gt)):
+        j = np.flatnonzero(s <= s[k] - min_path)
+        if j.size and (pair_kinds(np.repeat(gt[k:k + 1], j.size, 0), gt[j], radius) == 0).any():
+            n += 1
+    return n
+
+
+def _tuc_run(out, rng, thr, label, environment, keep=None) -> dict:
+    """One back-end run on the log; ``keep(kinds)`` (optional) selects the proposals
+    it may use from their ground-truth kinds (:func:`proposal_kinds`)."""
+    net = build(load_spec(_tuc_spec(out, rng, thr, label, environment)), seed=0)
+    log = net.groups["log"]
+    kinds = proposal_kinds(log)
+    if keep is not None:
+        keep_proposals(log, keep(kinds))
+    tr = run_net(net, None, f"tuc {label}", extra=[("log", "pose")])
+    gt = tr["log.pose"][:, :2]
+    m = net.groups["map"].map()
+    final = np.c_[m["x"], m["y"]][np.maximum(tr["map.current"], 0)]
+    res = {"ate_m": trajectory_error(tr["map.pose"][:, :2], gt),
+           "final_map_ate_m": trajectory_error(final, gt),
+           "experiences": len(m["x"]), "links": len(m["from"]),
+           "loop_closures": int(np.sum(tr["map.action"] == 2)),
+           "loop_closure_kinds": _kind_counts(closure_kinds(tr)),
+           "view_matches": int(np.sum(~tr["view.new"].astype(bool))),
+           "steps": tr["steps"], "steps_per_s": tr["steps"] / tr["seconds"]}
+    return {"result": res, "trace": tr, "map": m, "kinds": kinds, "log": log}
+
+
+def plot_tuc_closures(path: Path, title: str, tr: dict, radius: float):
+    """Ground-truth x over the steps, and each loop closure as a segment from the
+    step that made it to the step its experience was created, coloured by kind."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    act, cur, gt = tr["map.action"], tr["map.current"], tr["log.pose"]
+    created = {}
+    for k in np.flatnonzero(act == 1):
+        created.setdefault(int(cur[k]), int(k))
+    ks = np.flatnonzero(act == 2)
+    then = np.array([created.get(int(cur[k]), int(k)) for k in ks], np.int64)
+    kinds = pair_kinds(gt[ks], gt[then], radius) if ks.size else np.zeros(0, np.int64)
+    fig, ax = plt.subplots(figsize=(11, 4))
+    ax.plot(np.arange(len(gt)), gt[:, 0], "-", color="0.6", lw=1.5, label="ground-truth x")
+    colours = ("tab:green", "tab:orange", "tab:red")
+    for i, name in enumerate(KINDS):
+        sel = kinds == i
+        for k, c in zip(ks[sel], then[sel]):
+            ax.plot([c, k], [gt[c, 0], gt[k, 0]], "-", color=colours[i], lw=0.8, alpha=0.8)
+        ax.plot([], [], "-", color=colours[i], label=f"{name.replace('_', ' ')} ({int(sel.sum())})")
+    ax.set_xlabel("step")
+    ax.set_ylabel("x (m)")
+    ax.legend(fontsize=8, loc="best")
+    ax.set_title(f"{title}: loop closures (true: ends within {radius:g} m)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def tuc_explanation(res: dict) -> str:
+    """What the TUC numbers mean, from the run's own counts (two or three sentences)."""
+    r, p = res["runs"], res["proposals"]
+    w, n, o = r["with_loops"], r["without_loops"], r["true_loops_only"]
+    c = w["loop_closure_kinds"]
+    tot = max(1, sum(p.values()))
+    text = (f"Of the {w['loop_closures']} loop closures made with the recorded proposals, {c[TRUE_SAME]} join one place "
+            f"passed the same way, {c[TRUE_OPPOSITE]} two passes in opposite directions (a "
+            f"proposal carries no relative heading, so RatSLAM links them with a ~180° facing error that folds the "
+            f"corridor's map) and {c[FALSE]} places more than {res['radius_m']:g} m apart (of the proposals in the "
+            f"range {100 * p[FALSE] / tot:.0f} % are false and {100 * p[TRUE_OPPOSITE] / tot:.0f} % "
+            f"opposite-direction)")
+    worse = w["ate_m"]["rmse"] > n["ate_m"]["rmse"]
+    text += (f": hence RMSE {w['ate_m']['rmse']:.1f} m with loops, worse than the {n['ate_m']['rmse']:.1f} m of "
+             f"odometry alone. " if worse else
+             f"; RMSE {w['ate_m']['rmse']:.1f} m with loops against {n['ate_m']['rmse']:.1f} m of odometry alone. ")
+    text += (f"With only the true same-direction proposals (a ground-truth filter, diagnostic) it is "
+             f"{o['ate_m']['rmse']:.1f} m ({o['final_map_ate_m']['rmse']:.1f} m on the final map), "
+             f"{o['loop_closures']} closures; the range holds {res['same_direction_revisit_steps']} of "
+             f"{n['steps']} steps where the robot is back at a place it passed the same way")
+    if res["same_direction_revisit_steps"] == 0:
+        text += " — none, so no correct loop closure can lower the error here"
+    return text + "."
+
+
 def eval_tuc(out: Path, quick: bool, threshold: float = 0.0, environment: str = "Corridor", rng=None) -> dict:
     O.tuc_files(environment)
     if rng is None:
         rng = (0, O.tuc_rows(environment))
     rng = O.first(rng, 6000 if quick else None)
     results = {}
-    for label, thr in (("with_loops", threshold), ("without_loops", 2.0)):
-        net = build(load_spec(_tuc_spec(out, rng, thr, label, environment)), seed=0)
-        tr = run_net(net, None, f"tuc {label}", extra=[("log", "pose")])
-        gt = tr["log.pose"][:, :2]
-        m = net.groups["map"].map()
-        results[label] = {"ate_m": trajectory_error(tr["map.pose"][:, :2], gt),
-                          "experiences": len(m["x"]), "links": len(m["from"]),
-                          "loop_closures": int(np.sum(tr["map.action"] == 2)),
-                          "view_matches": int(np.sum(~tr["view.new"].astype(bool))),
-                          "steps": tr["steps"], "steps_per_s": tr["steps"] / tr["seconds"]}
-        plot_run(out / f"tuc_{label}.png", f"TUC {environment} {label}", [tr], gt, m)
+    runs = (("with_loops", threshold, None), ("without_loops", 2.0, None),
+            ("true_loops_only", threshold, lambda k: k == 0))
+    for label, thr, keep in runs:
+        got = _tuc_run(out, rng, thr, label, environment, keep)
+        results[label] = got["result"]
+        tr = got["trace"]
+        if label == "with_loops":
+            k = got["kinds"]
+            sims = got["log"]._columns["loops"][:, :, 1]
+            proposals = _kind_counts(k[(k >= 0) & (sims >= threshold)])
+            revisits = same_direction_revisits(tr["log.pose"])
+            plot_tuc_closures(out / "tuc_closures.png", f"TUC {environment}", tr, TUC_RADIUS)
+        plot_run(out / f"tuc_{label}.png", f"TUC {environment} {label}", [tr], tr["log.pose"][:, :2], got["map"])
         print(f"{label}: experience-map error (rigid alignment) mean {results[label]['ate_m']['mean']:.2f} m, "
-              f"RMSE {results[label]['ate_m']['rmse']:.2f} m", file=sys.stderr, flush=True)
-    return {"dataset": "tuc-corridor", "environment": environment, "range": list(rng), "every": 5,
-            "proposal_threshold": threshold, "runs": results}
+              f"RMSE {results[label]['ate_m']['rmse']:.2f} m (final map: RMSE "
+              f"{results[label]['final_map_ate_m']['rmse']:.2f} m); loop closures {results[label]['loop_closures']} "
+              f"{results[label]['loop_closure_kinds']}", file=sys.stderr, flush=True)
+    res = {"dataset": "tuc-corridor", "environment": environment, "range": list(rng), "every": 5,
+           "proposal_threshold": threshold, "radius_m": TUC_RADIUS, "proposals": proposals,
+           "same_direction_revisit_steps": revisits, "runs": results}
+    res["explanation"] = tuc_explanation(res)
+    print(res["explanation"], file=sys.stderr, flush=True)
+    return res
 
 
 def main(argv=None):
@@ -605,7 +791,10 @@ def claims(res: dict) -> list:
     with the PCNN template, template matching gets more true and fewer false
     matches and an F1 higher by at least the paper's smallest gain (Table 1:
     +10.5 %, +35.8 %, +61.7 %, +1.9 %), and a more accurate experience map
-    (Figs. 6–9, qualitative); on TUC, loop closures reduce the odometry's error.
+    (Figs. 6–9, qualitative); on TUC, loop closures reduce the odometry's error
+    (tested with the recorded proposals as they are; the counts of wrong closures
+    and the ground-truth-filtered run beside it say why it fails, see
+    :func:`tuc_explanation`).
     On Nordland the templates are also compared with the SAD baseline of the
     same frames (neurosim.eval)."""
     paper = V.PAPERS["pcnn"]
@@ -615,7 +804,15 @@ def claims(res: dict) -> list:
                         "m", V.LOWER, V.better_than(r["without_loops"]["ate_m"]["mean"], V.LOWER, "no loops"),
                         '"loop closure detection ... reduces accumulative error induced by the odometry"', paper,
                         "sect. 1"),
-                V.Claim("loop closures made", r["with_loops"]["loop_closures"], "", V.NEUTRAL)]
+                V.Claim("loop closures made", r["with_loops"]["loop_closures"], "", V.NEUTRAL),
+                V.Claim("closures joining opposite-direction passes (no relative heading: ~180° facing error)",
+                        r["with_loops"]["loop_closure_kinds"][TRUE_OPPOSITE], "", V.LOWER),
+                V.Claim(f"false closures (ends > {res['radius_m']:g} m apart by the ground truth)",
+                        r["with_loops"]["loop_closure_kinds"][FALSE], "", V.LOWER),
+                V.Claim("steps back at a place passed the same way (where a correct closure can help)",
+                        res["same_direction_revisit_steps"], "", V.NEUTRAL),
+                V.Claim("experience-map error, true same-direction proposals only (ground-truth filter)",
+                        r["true_loops_only"]["ate_m"]["mean"], "m", V.LOWER)]
     nets = res["networks"]
     a, b = nets["ratslam"]["metrics"], nets["pcnn_ratslam"]["metrics"]
     where = "Table 1, Fig. 10"
