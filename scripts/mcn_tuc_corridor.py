@@ -14,12 +14,15 @@ Reported: the decoded packet position against the ground truth, both on the
 trajectory (consecutive decoded positions unwrapped), plus plain dead
 reckoning of the same odometry.
 
-    python scripts/mcn_tuc_corridor.py [OUT] [--quick] [--every N] [--energy E]
+    python scripts/mcn_tuc_corridor.py [OUT] [--quick] [--every N] [--energy E] [--rotate DEG]
                                        [--environment Corridor|Lecture_Hall] [--range A:B] [--data-root DIR]
 
 ``--environment`` picks the TUC recording (its two files must be in the data
 root: a one-line error naming them otherwise), ``--range`` its odometry rows
-A:B (default: all; ``--quick``: the first 4,000 of the range).
+A:B (default: all; ``--quick``: the first 4,000 of the range). ``--rotate DEG``
+turns the recording's frame by DEG° (the ground truth about its first pose and
+the start heading; the odometry is the same): path integration must not depend
+on the route's angle to the GCN's axes (issue 19).
 """
 from __future__ import annotations
 
@@ -94,6 +97,16 @@ def errors(dec, gt):
     return wrapped, tracked, track
 
 
+def rotate_frame(gt, deg):
+    """The ground truth (x, y, yaw) with its frame turned by ``deg``° about its first position."""
+    a = np.deg2rad(deg)
+    rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    out = gt.astype(np.float64).copy()
+    out[:, :2] = gt[0, :2] + (gt[:, :2] - gt[0, :2]) @ rot.T
+    out[:, 2] = gt[:, 2] + a
+    return out
+
+
 def dead_reckoning(delta, gt):
     th = gt[0, 2] + np.cumsum(delta[:, 1])
     xy = gt[0, :2] + np.cumsum(np.stack([delta[:, 0] * np.cos(th), delta[:, 0] * np.sin(th)], 1), axis=0)
@@ -106,6 +119,8 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="the first 4,000 odometry rows of the range")
     ap.add_argument("--every", type=int, default=1, help="use every N-th odometry row (10 Hz / N)")
     ap.add_argument("--energy", type=float, default=0.01, help="energy per code cell and unit similarity")
+    ap.add_argument("--rotate", type=float, default=0.0,
+                    help="turn the recording's frame (ground truth and start heading) by this many degrees")
     O.add_environment(ap)
     O.add_range(ap, "odometry rows of the log")
     O.add_data_root(ap)
@@ -117,9 +132,12 @@ def main(argv=None):
     rng = O.first(O.parse_range(a.range, O.tuc_rows(a.environment), "odometry rows"), 4000 if a.quick else None)
     d = out_dir(a.out, __file__)
     data = load(a.every, rng, d, a.environment)
+    if a.rotate:
+        data["pose"] = rotate_frame(data["pose"], a.rotate)
     gt = data["pose"]
     res = {"environment": a.environment, "range": list(rng), "steps": int(len(gt)), "every": a.every,
-           "energy": a.energy, "quick": a.quick, "proposals": int(data["n"].sum()), "runs": {}}
+           "energy": a.energy, "quick": a.quick, "rotate_deg": a.rotate, "proposals": int(data["n"].sum()),
+           "runs": {}}
     dr = dead_reckoning(data["delta"], gt)
     e_dr = np.hypot(*(dr - gt[:, :2]).T)
     res["dead_reckoning"] = {"final_m": float(e_dr[-1]), "mean_m": float(e_dr.mean()), "max_m": float(e_dr.max())}
@@ -142,9 +160,9 @@ def main(argv=None):
     _plot(curves, gt, dr, e_dr, data["t"].ravel(), d)
     V.report(d, __file__, claims(res), res, a,
              {"dataset": "tuc_corridor", "environment": a.environment, "rows": list(rng), "every": a.every,
-              "steps": res["steps"]},
+              "steps": res["steps"], "rotate_deg": a.rotate},
              f"verdict of mcn_tuc_corridor.py (TUC {a.environment}, odometry rows {rng[0]}:{rng[1]}"
-             f"{', quick' if a.quick else ''})")
+             f"{f', frame rotated {a.rotate:g}°' if a.rotate else ''}{', quick' if a.quick else ''})")
     return res
 
 

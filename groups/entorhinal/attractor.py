@@ -2,11 +2,28 @@
 section IV-B): ``move``, ``injectEnergy`` and ``runAttractorDynamics`` on an
 (x, y, θ) torus of N_x × N_y × N_θ cells, flat index c = (i·N_y + j)·N_θ + l.
 
-move(x′, y′, θ′): layer l represents the global orientation φ_l = l·2π/N_θ; its
-activity moves by (x′ cos φ_l − y′ sin φ_l, x′ sin φ_l + y′ cos φ_l) / cell size,
-then every layer moves by θ′ / (2π/N_θ) layers. Fractional shifts are split
-trilinearly between the 8 neighbouring cells (the bilinear split of RatSLAM's
-pose cells, plus the linear split between layers); all shifts wrap around.
+move(x′, y′, θ′): layer l represents the global orientation φ_l = (l + f_θ)·2π/N_θ;
+its activity moves by (x′ cos φ_l − y′ sin φ_l, x′ sin φ_l + y′ cos φ_l) / cell size,
+then every layer moves by θ′ / (2π/N_θ) layers; all shifts wrap around. Shifts
+are by whole cells and whole layers, the sub-cell remainders carried (ours,
+the paper is silent on fractional shifts):
+
+    f_l ← f_l + Δ_l;  s_l = ⌊f_l + ½⌋;  f_l ← f_l − s_l        (x and y of every layer l)
+    f_θ ← f_θ + θ′/(2π/N_θ);  s_θ = ⌊f_θ + ½⌋;  f_θ ← f_θ − s_θ  (one for all layers)
+    a(i, j, l) → a(i + s_l,x, j + s_l,y, l + s_θ);  f_(l + s_θ) ← f_l (the remainders travel with their layer)
+
+so a cell (i, j, l) stands for the position (i + f_l,x, j + f_l,y) cells and the
+orientation (l + f_θ) layers, f ∈ [−½, ½): the activity pattern moves intact
+and its decoded pose integrates the motion exactly like dead reckoning, on any
+route. (The split of fractional shifts between the 8 neighbouring cells that
+this replaces — RatSLAM's — diffused the packet, the 0.001 cut-off and the
+inhibition trimmed the small shares the split made, so the packet lagged (2.3 %
+on a straight line along x) and lost the turns below one layer, and a packet
+split between two layers moved as two packets 20° apart, the decode following
+the stronger: after 60 m, 8–14 m from dead reckoning on lines at 10°–77° to the
+axes and 28–32 m on a circle and a curve; issue 19, tests/neocortex/
+test_grid_path_integration.py.) The kernels of the dynamics see the cells on
+their integer grid (the remainders, under a cell, are ignored there).
 
 runAttractorDynamics():
     b = K_e ⊛ a                        (local excitation, σ_e = 0.001 cell: the identity)
@@ -309,13 +326,22 @@ def occupied_axes(touched, n_t, ny, nt, flag_x, flag_y, occ_x, occ_y):
     return n_ox, n_oy
 
 
-def layer_shifts(x, y, theta, n_theta, cell_x, cell_y):
+def layer_shifts(x, y, theta, n_theta, cell_x, cell_y, phase=0.0):
     """Per-layer (Δi, Δj) in cells for a robot-frame translation (x′, y′) in m,
-    and the layer shift Δl for a rotation θ′ (rad)."""
-    phi = np.arange(n_theta) * (2.0 * np.pi / n_theta)
+    layer l turned by its orientation φ_l = (l + phase)·2π/N_θ (``phase`` = f_θ,
+    the carried sub-layer remainder), and the layer shift Δl for a rotation θ′ (rad)."""
+    phi = (np.arange(n_theta) + phase) * (2.0 * np.pi / n_theta)
     dx = (x * np.cos(phi) - y * np.sin(phi)) / cell_x
     dy = (x * np.sin(phi) + y * np.cos(phi)) / cell_y
     return dx, dy, theta / (2.0 * np.pi / n_theta)
+
+
+def carry(frac, shift):
+    """Whole-cell part of ``frac + shift`` and the remainder in [−½, ½):
+    returns (s, f) with s = ⌊frac + shift + ½⌋ (int64) and f = frac + shift − s."""
+    f = np.asarray(frac, np.float64) + shift
+    s = np.floor(f + 0.5)
+    return s.astype(np.int64), f - s
 
 
 @njit(nogil=True, cache=True)
@@ -328,10 +354,11 @@ def _touch(c, mark, touched, n):
 
 
 @njit(nogil=True, cache=True)
-def move_scatter(act, idx, n_act, nx, ny, nt, dxs, dys, dl, buf, mark, touched, n_touched):
-    """Move the active cells (idx[:n_act], values act[idx]) into ``buf`` with a
-    trilinear split of the fractional shift; act is zeroed where read. Returns
-    the new count of touched cells (listed in ``touched``, flagged in ``mark``)."""
+def move_shift(act, idx, n_act, nx, ny, nt, si, sj, sl, buf, mark, touched, n_touched):
+    """Move the active cells (idx[:n_act], values act[idx]) into ``buf`` by whole
+    cells: (i, j, l) → (i + si[l], j + sj[l], l + sl), wrapped; act is zeroed
+    where read. Returns the new count of touched cells (listed in ``touched``,
+    flagged in ``mark``)."""
     unx, uny, unt = np.uint64(nx), np.uint64(ny), np.uint64(nt)
     for k in range(n_act):
         c = np.uint64(idx[k])             # uint64 cells: numba tests every signed index for wrap-around
@@ -343,55 +370,21 @@ def move_scatter(act, idx, n_act, nx, ny, nt, dxs, dys, dl, buf, mark, touched, 
         ij = c // unt
         j = ij % uny
         i = ij // uny
-        fx = i + dxs[l]
-        fy = j + dys[l]
-        fl = l + dl
-        x0 = math.floor(fx)
-        y0 = math.floor(fy)
-        l0 = math.floor(fl)
-        wx = fx - x0
-        wy = fy - y0
-        wl = fl - l0
-        ix0 = np.uint64(int(x0) % nx)     # the target cells in uint64 (see above)
-        iy0 = np.uint64(int(y0) % ny)
-        il0 = np.uint64(int(l0) % nt)
-        for a in range(2):
-            w_a = (1.0 - wx) if a == 0 else wx
-            if w_a == 0.0:
-                continue
-            ci = (ix0 + np.uint64(a)) % unx
-            for b in range(2):
-                w_b = (1.0 - wy) if b == 0 else wy
-                if w_b == 0.0:
-                    continue
-                cj = (iy0 + np.uint64(b)) % uny
-                for g in range(2):
-                    w_g = (1.0 - wl) if g == 0 else wl
-                    if w_g == 0.0:
-                        continue
-                    cl = (il0 + np.uint64(g)) % unt
-                    cc = (ci * uny + cj) * unt + cl
-                    n_touched = _touch(cc, mark, touched, n_touched)
-                    buf[cc] += v * (w_a * w_b * w_g)
+        ci = np.uint64((np.int64(i) + si[l]) % nx)
+        cj = np.uint64((np.int64(j) + sj[l]) % ny)
+        cl = np.uint64((np.int64(l) + sl) % nt)
+        cc = (ci * uny + cj) * unt + cl
+        n_touched = _touch(cc, mark, touched, n_touched)
+        buf[cc] += v
     return n_touched
 
 
-def move_reference(a3, dx, dy, dl):
-    """Dense numpy reference of :func:`move_scatter` on an (N_x, N_y, N_θ) array."""
-    nx, ny, nt = a3.shape
+def move_reference(a3, si, sj, sl):
+    """Dense numpy reference of :func:`move_shift` on an (N_x, N_y, N_θ) array."""
     out = np.zeros_like(a3, dtype=np.float64)
-    for l in range(nt):
-        layer = a3[:, :, l].astype(np.float64)
-        ix, fx = int(np.floor(dx[l])), dx[l] - np.floor(dx[l])
-        iy, fy = int(np.floor(dy[l])), dy[l] - np.floor(dy[l])
-        sh = ((1 - fx) * (1 - fy) * np.roll(layer, (ix, iy), (0, 1))
-              + fx * (1 - fy) * np.roll(layer, (ix + 1, iy), (0, 1))
-              + (1 - fx) * fy * np.roll(layer, (ix, iy + 1), (0, 1))
-              + fx * fy * np.roll(layer, (ix + 1, iy + 1), (0, 1)))
-        il, fl = int(np.floor(dl)), dl - np.floor(dl)
-        out[:, :, (l + il) % nt] += (1 - fl) * sh
-        out[:, :, (l + il + 1) % nt] += fl * sh
-    return out
+    for l in range(a3.shape[2]):
+        out[:, :, l] = np.roll(a3[:, :, l].astype(np.float64), (int(si[l]), int(sj[l])), (0, 1))
+    return np.roll(out, int(sl), 2)
 
 
 @njit(nogil=True, cache=True)
@@ -633,10 +626,11 @@ def top_fraction(act, idx, n_act, k, order_buf):
 
 
 @njit(nogil=True, cache=True)
-def decode_pose(act, idx, n_act, nx, ny, nt, window):
+def decode_pose(act, idx, n_act, nx, ny, nt, window, frac_x, frac_y, frac_t):
     """Sub-cell (i, j, l) of the strongest packet: the activity-weighted mean of
     the wrapped offsets of the active cells within ``window`` cells (x, y) and
-    window/3 layers of the most active cell. Returns (-1, -1, -1) when empty."""
+    window/3 layers of the most active cell, each cell at its carried position
+    (i + frac_x[l], j + frac_y[l], l + frac_t). Returns (-1, -1, -1) when empty."""
     out = np.full(3, -1.0)
     if n_act == 0:
         return out
@@ -664,13 +658,13 @@ def decode_pose(act, idx, n_act, nx, ny, nt, window):
         ol = (l - bl + nt // 2) % nt - nt // 2
         if abs(oi) <= window and abs(oj) <= window and abs(ol) <= wl:
             w = act[c]
-            sx += w * oi
-            sy += w * oj
+            sx += w * (oi + frac_x[l])
+            sy += w * (oj + frac_y[l])
             sl += w * ol
             sw += w
     out[0] = (bi + sx / sw) % nx
     out[1] = (bj + sy / sw) % ny
-    out[2] = (bl + sl / sw) % nt
+    out[2] = (bl + sl / sw + frac_t) % nt
     return out
 
 
@@ -681,8 +675,12 @@ class GridCellNetwork:
     (``runAttractorDynamics()``), plus ``step`` = move → inject → dynamics and
     the binary encoding ``code_indices`` (top t_GCN % of the active cells).
 
-    State: the dense activity ``act`` (flat float32, N_x·N_y·N_θ) and the list of
-    its non-zero cells ``idx[:n_act]``.
+    State: the dense activity ``act`` (flat float32, N_x·N_y·N_θ), the list of
+    its non-zero cells ``idx[:n_act]`` and the carried sub-cell remainders of
+    the shifts (module docstring): ``frac_xy`` (N_θ, 2) cells of each layer,
+    ``frac_theta`` (1,) layers. Cell (i, j, l) stands for the position
+    (i, j) + frac_xy[l] and the orientation l + frac_theta; ``decode`` reads
+    the packet there, so it integrates the motion like dead reckoning.
 
     The activity never vanishes (the paper is silent on it; our choice): when
     the cut-off would zero every cell (the activity spread over more than
@@ -738,6 +736,10 @@ class GridCellNetwork:
         self._all_y = np.arange(self.shape[1], dtype=np.int64)
         self.last_path = "sparse"
         self._kept = np.zeros(1, np.int64)
+        #: carried sub-cell remainders of the shifts, in [−½, ½): x, y cells of each
+        #: layer, and the layers of the orientation (one for all layers)
+        self.frac_xy = np.zeros((self.shape[2], 2), np.float64)
+        self.frac_theta = np.zeros(1, np.float64)
         #: (i, j, l) fractional cell of the last decoded pose moved by the motion since
         self.anchor = (0.0, 0.0, 0.0)
         #: times no activity was positive and a packet was re-seeded at the anchor
@@ -750,20 +752,25 @@ class GridCellNetwork:
         return int(self._kept[0])
 
     def reset(self, cell=(0.0, 0.0, 0.0)):
-        """One packet of mass 1 at the (fractional) cell (i, j, l), split trilinearly."""
+        """One packet of mass 1 at the (fractional) cell (i, j, l): the nearest
+        cell, its remainder the carried sub-cell offset of every layer (the
+        network is emptied first, so no other activity is displaced)."""
         self.anchor = tuple(float(c) % n for c, n in zip(cell, self.shape))
         self.act[self.idx[:self.n_act]] = 0.0
         self.n_act = 0
-        c0 = np.zeros(1, np.int64)
-        a0 = np.zeros(self.n, np.float64)
-        a0[0] = 1.0
-        nt = self.shape[2]
-        dxs = np.full(nt, float(cell[0]))
-        dys = np.full(nt, float(cell[1]))
-        n_t = move_scatter(a0, c0, 1, *self.shape, dxs, dys, float(cell[2]),
-                           self._buf, self._mark, self._touched, 0)
-        self._n_touched = n_t
-        self._commit_buffer()
+        cells = self._touched[:self._n_touched]      # anything moved or injected but not settled
+        self._buf[cells] = 0.0
+        self._mark[cells] = False
+        self._n_touched = 0
+        s, f = carry(np.asarray(cell, np.float64), 0.0)
+        self.frac_xy[:, 0] = f[0]
+        self.frac_xy[:, 1] = f[1]
+        self.frac_theta[0] = f[2]
+        i, j, l = (int(v) % n for v, n in zip(s, self.shape))
+        c = (i * self.shape[1] + j) * self.shape[2] + l
+        self.act[c] = 1.0
+        self.idx[0] = c
+        self.n_act = 1
 
     def _commit_buffer(self):
         """Move the touched buffer into the state without dynamics."""
@@ -771,18 +778,29 @@ class GridCellNetwork:
         self.act[cells] = self._buf[cells]
         self._buf[cells] = 0.0
         self._mark[cells] = False
-        nz = cells[self.act[cells] > 0]
+        nz = cells[self.act[cells] != 0]
         self.idx[:nz.size] = nz
         self.n_act = int(nz.size)
         self._n_touched = 0
 
     def move(self, x, y, theta):
         """Shift the activity by a robot-frame motion (x′, y′ m, θ′ rad) into the
-        work buffer (call :meth:`run_dynamics` or :meth:`step` to settle)."""
-        dxs, dys, dl = layer_shifts(x, y, theta, self.shape[2], *self.cell_size)
+        work buffer (call :meth:`run_dynamics` or :meth:`step` to settle): by whole
+        cells and layers, the remainders carried (module docstring). A second move
+        before the dynamics moves what the buffer holds (the first move's activity
+        and any injected energy) as well."""
+        if self._n_touched:
+            self._commit_buffer()
+        dxs, dys, dl = layer_shifts(x, y, theta, self.shape[2], *self.cell_size, phase=self.frac_theta[0])
         self._move_anchor(x, y, theta)
-        self._n_touched = move_scatter(self.act, self.idx, self.n_act, *self.shape, dxs, dys, float(dl),
-                                       self._buf, self._mark, self._touched, self._n_touched)
+        si, self.frac_xy[:, 0] = carry(self.frac_xy[:, 0], dxs)
+        sj, self.frac_xy[:, 1] = carry(self.frac_xy[:, 1], dys)
+        sl, self.frac_theta[:] = carry(self.frac_theta, dl)
+        sl = int(sl[0])
+        self._n_touched = move_shift(self.act, self.idx, self.n_act, *self.shape, si, sj, sl,
+                                     self._buf, self._mark, self._touched, self._n_touched)
+        if sl % self.shape[2]:
+            self.frac_xy[:] = np.roll(self.frac_xy, sl, axis=0)    # the remainders travel with their layer
         self.n_act = 0
 
     def _move_anchor(self, x, y, theta):
@@ -908,7 +926,8 @@ class GridCellNetwork:
         """(x m, y m, θ rad) of the strongest packet, wrapped in the network's frame;
         it becomes the anchor. An empty network (only before its first step, if its
         state was set so) reads the anchor: never NaN."""
-        i, j, l = decode_pose(self.act, self.idx, self.n_act, *self.shape, window)
+        i, j, l = decode_pose(self.act, self.idx, self.n_act, *self.shape, window, self.frac_xy[:, 0],
+                              self.frac_xy[:, 1], float(self.frac_theta[0]))
         if i < 0:
             i, j, l = self.anchor
         else:
@@ -919,7 +938,7 @@ class GridCellNetwork:
         return self.act.nbytes + self.idx.nbytes
 
 
-__all__ = ["GridCellNetwork", "Kernels", "layer_shifts", "move_scatter", "move_reference", "inject_scan",
+__all__ = ["GridCellNetwork", "Kernels", "layer_shifts", "carry", "move_shift", "move_reference", "inject_scan",
            "excite_scatter", "inhibit_normalise_sparse", "rectify_dense", "gather_dense", "compressed_cost",
            "dynamics_reference", "top_fraction", "SeparableFactors", "circulant_eigenbasis", "separable_convolve",
            "occupied_axes", "rectify_subgrid", "separable_reference",

@@ -17,8 +17,9 @@ log = logging.getLogger(__name__)
 class GridCells(Group):
     """Grid-cell network: an (x, y, θ) continuous attractor with wrap-around.
 
-    move(x′, y′, θ′): layer l (orientation φ_l = l·360°/N_θ) shifts by
-        (x′ cos φ_l − y′ sin φ_l, x′ sin φ_l + y′ cos φ_l) / cell size, then all layers by θ′ / (360°/N_θ)
+    move(x′, y′, θ′): layer l (orientation φ_l = (l + f_θ)·360°/N_θ) shifts by
+        (x′ cos φ_l − y′ sin φ_l, x′ sin φ_l + y′ cos φ_l) / cell size, then all layers by θ′ / (360°/N_θ);
+        whole cells and layers, the remainders f carried (ours, below)
     injectEnergy(e, m): a_m ← a_m + e   (the ``energy`` role, e.g. eq. 3 of the minicolumns)
     runAttractorDynamics(): b = K_e ⊛ a;  a = [b − λ K_i ⊛ b]⁺;  a ← a/Σa;  a_c < 0.001 → 0;  a ← a/Σa
         no a_c ≥ 0.001 → a = δ_c*, c* = argmax a (ours);  a ≡ 0 → one packet at the anchor (ours)
@@ -35,8 +36,21 @@ class GridCells(Group):
     :mod:`groups.entorhinal.attractor`.
 
     Choices (the paper is silent): the inhibition gain λ (default 1, both kernels
-    normalised to sum 1); fractional shifts split trilinearly between cells (as
-    RatSLAM's pose cells); the network starts with one packet at ``start``; the
+    normalised to sum 1); fractional shifts: the activity moves by whole cells
+    and whole layers and the sub-cell remainders are carried — f_l (x, y) per
+    layer, travelling with the layer when the layers shift, and f_θ for all
+    layers, which also turns every layer's orientation — so cell (i, j, l)
+    stands for (i + f_l,x, j + f_l,y) cells at orientation (l + f_θ) layers and
+    ``pose`` integrates the odometry like dead reckoning of the same odometry,
+    on any route and at any angle to the grid axes (tests/neocortex/
+    test_grid_path_integration.py). The trilinear split between cells
+    (RatSLAM's pose cells) that this replaces diffused the packet, lost the
+    small shares to the cut-off and the inhibition, and split a heading between
+    two layers into two packets moving 20° apart (issue 19: on the TUC corridor
+    rotated by 10°, 30°, 45°, 17–18 m from dead reckoning on the torus, on
+    average). An odometry-only packet therefore
+    keeps its shape: one cell from ``start`` (its remainder carried), until
+    energy is injected. The network starts with one packet at ``start``; the
     activity never vanishes, so ``pose`` is never NaN: when the cut-off would
     zero every cell (activity spread over more than 1/cutoff cells, as energy
     injected over thousands of cells does), the strongest cell is kept with
@@ -89,7 +103,8 @@ class GridCells(Group):
         "n_active": Output("active cells", np.int64),
     }
     default_size = (100, 100, 18)
-    state = ("act", "idx", "n_act", "code_prev", "out_prev")
+    state = ("act", "idx", "n_act", "frac_xy", "frac_theta", "code_prev", "out_prev")
+    state_version = 2      # (1: no carried remainders; the cells were the positions)
     growing = ("idx", "code_prev", "out_prev")   # the active cells, and the cells set in the outputs
 
     def setup(self, inputs):
@@ -128,12 +143,21 @@ class GridCells(Group):
     def n_act(self):
         return self.net.n_act
 
+    @property
+    def frac_xy(self):
+        return self.net.frac_xy
+
+    @property
+    def frac_theta(self):
+        return self.net.frac_theta
+
     def state_array(self, name):
         return self.net.idx[:self.net.n_act] if name == "idx" else super().state_array(name)
 
     def get_state(self):
         n = self.net.n_act
         return {"act": self.net.act.copy(), "idx": self.net.idx[:n].copy(), "n_act": np.asarray(n, np.int64),
+                "frac_xy": self.net.frac_xy.copy(), "frac_theta": self.net.frac_theta.copy(),
                 "code_prev": self.code_prev.copy(), "out_prev": self.out_prev.copy()}
 
     def set_state(self, state):
@@ -147,6 +171,12 @@ class GridCells(Group):
                              f"for a count of {n} (of {self.net.idx.size} cells)")
         self.net.idx[:n] = state["idx"]
         self.net.n_act = n
+        for k in ("frac_xy", "frac_theta"):
+            arr = getattr(self.net, k)
+            if np.shape(state[k]) != arr.shape:
+                raise BuildError(f"group '{self.name}': checkpoint '{k}' has shape {np.shape(state[k])}, "
+                                 f"the network {arr.shape}")
+            arr[...] = state[k]
         self.code_prev = np.asarray(state["code_prev"], np.int64).copy()
         self.out_prev = np.asarray(state["out_prev"], np.int64).copy()
         self.net.decode(self.p.decode_window)     # the anchor, as the last step's read-out left it

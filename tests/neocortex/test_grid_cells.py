@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from groups.entorhinal.attractor import (GridCellNetwork, Kernels, SeparableFactors, circulant_eigenbasis,
-                                         dynamics_reference, layer_shifts, move_reference, move_scatter,
+                                         carry, dynamics_reference, layer_shifts, move_reference, move_shift,
                                          occupied_axes, separable_convolve, separable_reference,
                                          separable_work_size)
 from groups.entorhinal.grid_cells import GridCells
@@ -21,19 +21,26 @@ def _random_sparse(rng, n_active=50):
 
 
 def test_move_kernel_matches_numpy_reference():
+    # (issue 19: the move is by whole cells with the remainders carried, no longer a
+    # trilinear split; the kernel is checked against per-layer np.roll)
     rng = np.random.default_rng(0)
     a = _random_sparse(rng)
     ref_in = a.reshape(SHAPE).copy()
     idx = np.flatnonzero(a)
-    dxs, dys, dl = layer_shifts(1.37, -0.4, 0.61, SHAPE[2], 0.5, 0.5)
+    dxs, dys, dl = layer_shifts(13.7, -4.0, 2.61, SHAPE[2], 0.5, 0.5, phase=0.3)
+    si, fx = carry(np.zeros(SHAPE[2]), dxs)
+    sj, fy = carry(np.zeros(SHAPE[2]), dys)
+    sl, ft = carry(0.0, dl)
+    assert np.all(np.abs(np.concatenate([fx, fy, [ft]])) <= 0.5)
+    np.testing.assert_allclose(si + fx, dxs)
+    assert len(set(si)) > 5 and len(set(sj)) > 5 and sl != 0      # shifts of both signs, per layer
     buf = np.zeros(a.size)
     mark = np.zeros(a.size, bool)
     touched = np.zeros(a.size, np.int64)
-    n_t = move_scatter(a, idx, idx.size, *SHAPE, dxs, dys, dl, buf, mark, touched, 0)
+    n_t = move_shift(a, idx, idx.size, *SHAPE, si, sj, int(sl), buf, mark, touched, 0)
     assert not a.any(), "the moved cells are read out of the state"
-    assert set(touched[:n_t]) == set(np.flatnonzero(buf))
-    np.testing.assert_allclose(buf.reshape(SHAPE), move_reference(ref_in, dxs, dys, dl), atol=1e-12)
-    np.testing.assert_allclose(buf.sum(), ref_in.sum())        # mass is conserved
+    assert set(touched[:n_t]) == set(np.flatnonzero(buf)) and n_t == idx.size
+    np.testing.assert_array_equal(buf.reshape(SHAPE), move_reference(ref_in, si, sj, sl))
 
 
 @pytest.mark.parametrize("start_layer, heading", [(0, 0.0), (3, np.pi / 2), (6, np.pi)])
@@ -103,8 +110,14 @@ def test_sparse_step_equals_dense_fft_step(sigma_exc, method):
     kw = dict(shape=SHAPE, sigma_exc=sigma_exc, sigma_inh=(7.0, 7.0, 2.5), inhibition=3.0)
     sparse = GridCellNetwork(**kw, sparse_max=10 ** 12)
     dense = GridCellNetwork(**kw, sparse_max=0, dense_method=method)
+    # a packet of several cells: since issue 19 the move no longer splits a packet
+    # over its neighbours (one cell stays one cell), so energy spreads it first
+    blob = [np.ravel_multi_index(((12 + di) % SHAPE[0], (8 + dj) % SHAPE[1], (2 + dl) % SHAPE[2]), SHAPE)
+            for di in (-1, 0, 1) for dj in (-1, 0, 1) for dl in (0, 1)]
     for g in (sparse, dense):
         g.reset((12.3, 7.6, 2.4))
+        for m, c in enumerate(blob):
+            g.inject_energy(0.05 + 0.01 * m, c)
     for t in range(12):
         motion = (0.21 + 0.01 * t, 0.02, 0.05)
         sparse.step(motion)

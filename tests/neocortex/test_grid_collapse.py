@@ -80,7 +80,9 @@ def test_group_reseeds_at_the_last_decoded_pose_when_nothing_is_positive(caplog)
         h.step()
         c, s = math.cos(math.pi / 3), math.sin(math.pi / 3)
         np.testing.assert_allclose(h.out["pose"], [(5 + c) * 0.5, (5 + s) * 0.5, math.pi / 3], atol=1e-5)
-        assert h.out["n_active"][0] == 4            # the re-seeded packet, split over 2 × 2 cells
+        # the re-seeded packet: one cell, its sub-cell remainder carried (issue 19; the
+        # trilinear split this replaces put it over 2 × 2 cells)
+        assert h.out["n_active"][0] == 1
         h.step()
         np.testing.assert_allclose(h.out["pose"], [(5 + 2 * c) * 0.5, (5 + 2 * s) * 0.5, math.pi / 3],
                                    atol=1e-5)

@@ -52,9 +52,10 @@ def test_mcn_recognises_a_repeated_nordland_traversal(shared_data):
 
 @pytest.mark.data
 def test_grid_cells_integrate_the_tuc_odometry(shared_data):
-    """1,200 rows (120 s) of the real wheel odometry move the GCN packet along the
-    ground truth: the decoded track (unwrapped on the 50 m torus) ends within
-    1.5 m of the ground truth, no farther than plain dead reckoning does."""
+    """1,200 rows (120 s) of the real wheel odometry move the GCN packet as dead
+    reckoning of the same odometry moves: the decoded track (unwrapped on the
+    50 m torus) ends within half a cell (0.5 m) of it — the grid cells integrate
+    the odometry they are fed, errors and all (issue 19)."""
     spec = ROOT / "tests/neocortex/tuc_source.yaml"
     net = build(load_spec(spec), seed=0)
     log = net.groups["log"]
@@ -73,12 +74,10 @@ def test_grid_cells_integrate_the_tuc_odometry(shared_data):
     track = gt[0, :2] + np.concatenate([[[0.0, 0.0]], np.cumsum(steps, axis=0)])
     travelled = np.abs(delta[:, 0]).sum()
     assert travelled > 20.0
-    assert np.hypot(*(track[-1] - gt[-1, :2])) < 1.5
-    th = gt[0, 2] + np.cumsum(delta[:, 1])
+    # dead reckoning as the group integrates: translate along the heading, then turn
+    th = gt[0, 2] + np.concatenate([[0.0], np.cumsum(delta[:-1, 1])])
     dr = gt[0, :2] + np.cumsum(np.stack([delta[:, 0] * np.cos(th), delta[:, 0] * np.sin(th)], 1), axis=0)
-    # measured: the 20° layers and the 0.001 cut-off drop the gyro's slow drift
-    # (~0.01° per 10 Hz row here), so the packet ends closer to the ground truth
-    # than dead reckoning of the same odometry (0.7 m vs 3.3 m after 48 m)
+    assert np.hypot(*(track[-1] - dr[-1])) < 0.5
     assert np.hypot(*(track[-1] - gt[-1, :2])) <= np.hypot(*(dr[-1] - gt[-1, :2])) + 0.5
 
 
