@@ -14,6 +14,7 @@ from importlib.metadata import entry_points
 from pathlib import Path
 
 from .errors import NeurosimError, SpecError
+from .view.cli import add_view_args, add_view_command, view_observers
 from .yamlio import parse_scalar
 
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
@@ -51,36 +52,87 @@ def _load(args):
 # ------------------------------------------------------------------ commands
 def cmd_run(args):
     from . import session
+    from .profiling import CompileNotice, Profiler
     if args.steps is not None and args.steps < 1:   # 0 steps would leave an empty run folder
         raise SpecError(f"--steps {args.steps}: expected a number of steps ≥ 1 (or leave --steps out to "
                         f"run until the sources end)")
     spec = _load(args)
     out = Path(args.out) if args.out else Path("runs") / f"{spec.name}-{time.strftime('%Y%m%d-%H%M%S')}"
-    res = session.run(spec, steps=args.steps, seed=args.seed, out_dir=out, threads=args.threads,
-                      load_state=Path(args.load_state) if args.load_state else None,
-                      save_state=Path(args.save_state) if args.save_state else None,
-                      check_finite=not args.no_check_finite, prefetch=args.prefetch,
-                      progress=not args.no_progress, handle_signals=True)
+    profiler = Profiler() if args.profile else None   # (first: it times the observers after it)
+    observers = ([profiler] if profiler is not None else []) + list(view_observers(args, out))
+    with CompileNotice() as notice:   # (from the build on: a few groups call kernels when they set up)
+        res = session.run(spec, steps=args.steps, seed=args.seed, out_dir=out, threads=args.threads,
+                          load_state=Path(args.load_state) if args.load_state else None,
+                          save_state=Path(args.save_state) if args.save_state else None,
+                          check_finite=not args.no_check_finite, prefetch=args.prefetch,
+                          progress=not args.no_progress, handle_signals=True,
+                          observers=observers + [notice])
     m = res.manifest
-    print(f"{spec.name}: {m['steps']} steps in {m['run_s']:.2f} s ({m['steps_per_s']} steps/s), "
+    print(f"{spec.name}: {m['steps']} steps in {m['run_s']:.2f} s ({_rate(m['steps_per_s'], m['run_s'], notice)}), "
           f"{m['stopped']}; results in {out}")
-    if args.profile:
-        print(_profile_table(m["timings_us"], m["run_s"]))
+    if profiler is not None:
+        print(_profile_table(profiler.report))
     if args.save_state and m["stopped"] != "error":
         print(f"state saved to {args.save_state}")
     return 0
 
 
-def _profile_table(timings: dict, run_s: float) -> str:
-    total = sum(t["total_s"] for t in timings.values()) or 1e-12
-    rows = sorted(timings.items(), key=lambda kv: -kv[1]["total_s"])
-    w = max([len(k) for k in timings] + [5])
-    lines = [f"{'group':<{w}}  {'calls':>8}  {'mean µs':>10}  {'total s':>9}  {'share':>6}"]
-    for k, t in rows:
-        lines.append(f"{k:<{w}}  {t['calls']:>8}  {t['mean_us']:>10.2f}  {t['total_s']:>9.4f}  "
-                     f"{100 * t['total_s'] / total:>5.1f}%")
-    lines.append(f"{'(groups)':<{w}}  {'':>8}  {'':>10}  {total:>9.4f}  of {run_s:.4f} s run")
-    return "\n".join(lines)
+def _rate(steps_per_s, run_s: float, notice) -> str:
+    """The rate of a run without its first step, where the kernels compile (or
+    load from the cache: ~0.5 s), and what that step took when it matters:
+    "1.31 s compiling 3 kernels, then 2311.2 steps/s"."""
+    steady = notice.steady_steps_per_s
+    if steady is None:
+        return f"{steps_per_s} steps/s"
+    if notice.kernels:
+        return (f"{notice.seconds:.2f} s compiling {notice.kernels} kernel{'s' * (notice.kernels > 1)}, "
+                f"then {steady} steps/s")
+    if notice.first_s is not None and notice.first_s >= max(0.1, 0.1 * run_s):
+        return f"first step {notice.first_s:.2f} s, then {steady} steps/s"
+    return f"{steady} steps/s"
+
+
+_LINES = (("links_s", "links (projections, delay buffers)"), ("learning_s", "learning (rules)"),
+          ("recording_s", "recording"), ("scheduler_s", "scheduler (plan, NaN checks, hand-offs)"),
+          ("waiting_s", "waiting (remote inputs, backpressure)"))
+
+
+def _profile_table(r: dict) -> str:
+    """The whole run time of ``r`` (a :class:`~neurosim.profiling.Profiler` report),
+    line by line: what was set apart (the first step, later compilations), then
+    the shares of the other steps."""
+    def k(n):
+        return f"{n} kernel{'s' * (n != 1)}"
+    first = (f"first step, compiling {k(r['first_step_kernels'])}" if r["first_step_kernels"] else
+             "first step (kernels loaded from the cache)")
+    if r.get("waits_for_peers"):
+        first += " and the peers' first messages"
+    apart = [(first, r["first_step_s"])]
+    apart += [(f"step {c['step']}, compiling {k(c['kernels'])}", c["seconds"]) for c in r["compiling"]]
+    steady = r["steady_s"]
+    groups = sorted(r["groups"].items(), key=lambda kv: -kv[1]["total_s"])
+    rows = [("groups (compute)", sum(g["total_s"] for g in r["groups"].values()))]
+    rows += [(label, r[key]) for key, label in _LINES]
+    if abs(r["overlap_s"]) > 5e-5:
+        rows.append(("overlapped on worker threads (−)", -r["overlap_s"]))
+    rows.append(("other (run loop, progress bar, observers)", r["other_s"]))
+    w = max([len(a) + 2 for a, _ in apart] + [len(a) + 2 for a, _ in rows] + [len(n) + 4 for n in r["groups"]])
+
+    def line(label, total, calls="", mean="", share=True):
+        pct = f"{100 * total / steady:>5.1f}%" if share and steady > 0 else ""
+        return f"{label:<{w}}  {calls:>8}  {mean:>10}  {total:>9.4f}  {pct:>6}".rstrip()
+
+    out = [f"{'':<{w}}  {'calls':>8}  {'mean µs':>10}  {'total s':>9}  {'share':>6}",
+           "set apart (not in the shares):"]
+    out += [line("  " + a, s, share=False) for a, s in apart]
+    out.append(line(f"the other {r['steady_steps']} steps:", steady))
+    for label, total in rows:
+        out.append(line("  " + label, total))
+        if label == "groups (compute)":
+            out += [line(f"    {n}", g["total_s"], str(g["calls"]), f"{g['mean_us']:.2f}") for n, g in groups]
+    out.append(line("total", sum(s for _a, s in apart) + sum(t for _l, t in rows), share=False)
+               + f"  (the run: {r['steps']} steps, {r['run_s']:.4f} s)")
+    return "\n".join(out)
 
 
 def cmd_check(args):
@@ -181,14 +233,31 @@ def _auth(args):
 
 def cmd_node(args):
     from .distributed import run_node
+    from .profiling import CompileNotice, Profiler
     spec = _load(args)
-    res = run_node(spec, _node_options(args, args.node), steps=args.steps, seed=args.seed,
-                   out_dir=Path(args.out) if args.out else None,
-                   save_state=Path(args.save_state) if args.save_state else None,
-                   load_state=Path(args.load_state) if args.load_state else None,
-                   threads=args.threads, progress=not args.no_progress,
-                   check_finite=not args.no_check_finite)
-    print(f"node {args.node}: {res['steps']} steps ({res['steps_per_s']} steps/s), {res['stopped']}")
+    profiler = Profiler() if args.profile else None
+    with CompileNotice(prefix=f"node {args.node}: ") as notice:
+        res = run_node(spec, _node_options(args, args.node), steps=args.steps, seed=args.seed,
+                       out_dir=Path(args.out) if args.out else None,
+                       save_state=Path(args.save_state) if args.save_state else None,
+                       load_state=Path(args.load_state) if args.load_state else None,
+                       threads=args.threads, progress=not args.no_progress,
+                       check_finite=not args.no_check_finite,
+                       observers=[ob for ob in (profiler, notice) if ob is not None])
+    print(f"node {args.node}: {res['steps']} steps ({_rate(res['steps_per_s'], res.get('run_s') or 0.0, notice)}), "
+          f"{res['stopped']}")
+    if profiler is not None and profiler.report is not None:
+        print(_profile_table(profiler.report))
+    return 0
+
+
+def cmd_warmup(args):
+    from .warmup import summary, warmup
+
+    def say(text, end="\n"):
+        print(text, end=end, flush=True)
+    done = warmup([Path(n) for n in args.networks], steps=args.steps, say=say, first=DEFAULT_NETWORK)
+    print(summary(done))
     return 0
 
 
@@ -310,11 +379,14 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, default=1, help="worker threads (default 1)")
     p.add_argument("--prefetch", action="store_true",
                    help="compute the open-loop sources (robot, camera, dataset) one step ahead on a thread")
-    p.add_argument("--profile", action="store_true", help="print a per-group timing table")
+    p.add_argument("--profile", action="store_true",
+                   help="print where the run's time went: each group, links, learning, recording, "
+                        "scheduler, waiting, other (the first step, which compiles, set apart)")
     p.add_argument("--load-state", metavar="DIR", help="start from a checkpoint")
     p.add_argument("--save-state", metavar="DIR", help="save a checkpoint at the end (or on Ctrl-C)")
     p.add_argument("--no-check-finite", action="store_true", help="do not check outputs for NaN/inf")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_view_args(p)
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("check", help="validate a network (spec and build) without running it")
@@ -388,7 +460,16 @@ def make_parser() -> argparse.ArgumentParser:
                    help="compute this node's open-loop sources one step ahead on a thread")
     p.add_argument("--no-check-finite", action="store_true", help="do not check outputs for NaN/inf")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--profile", action="store_true", help="as run --profile (waiting: for the other nodes)")
     p.set_defaults(func=cmd_node)
+
+    p = sub.add_parser("warmup", help="compile the numba kernels of networks ahead of their first run "
+                                      "(fills numba's cache; later runs load them)")
+    p.add_argument("networks", nargs="*", metavar="NET.yaml",
+                   help="networks to warm (default: every network of networks/ and examples/ that builds here)")
+    p.add_argument("--steps", type=int,
+                   help="steps run per network (default: 3, and up to 50 when they compiled something)")
+    p.set_defaults(func=cmd_warmup)
 
     p = sub.add_parser("launch", help="run every node of a distributed network on this machine")
     _net_args(p, network_optional=False)
@@ -425,6 +506,8 @@ def make_parser() -> argparse.ArgumentParser:
     fabric_args(p)
     p.add_argument("--count", type=int, help="stop after this many steps")
     p.set_defaults(func=cmd_watch)
+
+    add_view_command(sub)
 
     # Commands contributed by packages (e.g. `neurosim world` from groups.io.world).
     for ep in entry_points(group="neurosim.commands"):

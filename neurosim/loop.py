@@ -12,11 +12,14 @@ running.
 from __future__ import annotations
 
 import signal
+import sys
+import threading
 import time
 from dataclasses import dataclass, field
 
 from .errors import BuildError, NeurosimError
 from .group import EndOfData
+from .compiles import CompileWatch, compiling_task
 from .plan import with_threads
 
 
@@ -53,6 +56,12 @@ class Outcome:
     run_s: float = 0.0
     steady_steps_per_s: float | None = None
     parallel: list[str] = field(default_factory=list)
+    #: seconds from the run's start to the end of its first step (observers'
+    #: start included): the numba kernels load or compile there
+    first_s: float | None = None
+    #: numba compilations during the run (a kernel's callees too), and their seconds
+    compiled: int = 0
+    compile_s: float = 0.0
 
     @property
     def steps_per_s(self) -> float | None:
@@ -60,27 +69,58 @@ class Outcome:
 
 
 class Progress(Observer):
-    """A tqdm progress bar (on stderr)."""
+    """A tqdm progress bar (on stderr). Its rate and remaining time leave out the
+    first step and any step that compiled a kernel: a first step of 20 s would
+    otherwise show a rate of 0.05 step/s and an hour to go, and keep the rate low
+    for many updates after (tqdm smooths it)."""
 
     def __init__(self, desc: str | None = None):
         self.desc = desc
         self.bar = None
+        self._set_apart = True        # the next step is not counted in the rate
+        self._watch = None
 
     def start(self, loop):
         from tqdm import tqdm
         self.bar = tqdm(total=loop.steps, unit="step", dynamic_ncols=True, mininterval=0.5, leave=False,
                         desc=self.desc)
+        self._watch = CompileWatch(on_start=self._compiling)
+        self._watch.install()
+
+    def _compiling(self):
+        self._set_apart = True
 
     def after_step(self, loop, step):
-        self.bar.update(1)
+        if self._set_apart:
+            self._set_apart = False
+            self._skip()
+        else:
+            self.bar.update(1)
+
+    def _skip(self) -> None:
+        """Count a step without it entering the rate: tqdm's rate is the smoothed
+        ratio of the steps to the time between two displays, so the display is
+        moved to now; ``initial`` makes its fallback (steps since ``initial`` over
+        the time elapsed, before its first measure) say "?" rather than a rate with
+        the compilation in it."""
+        b = self.bar
+        b.n += 1
+        b.initial = b.n
+        b.last_print_n = b.n
+        b.last_print_t = b._time()
+        b.refresh()
 
     def end(self, loop, outcome):
+        if self._watch is not None:
+            self._watch.remove()
         if self.bar is not None:
             self.bar.close()
 
 
 class Recording(Observer):
     """Streams the network's record items (or ``items``) to a run directory."""
+
+    profile_as = "recording"
 
     def __init__(self, out_dir, items, chunk: int = 1024):
         self.out_dir, self.items, self.chunk = out_dir, items, chunk
@@ -168,17 +208,25 @@ class RunLoop:
                 old[sig] = signal.signal(sig, self._on_signal)
         start = net.step_count
         done, stopped, error = 0, "completed", None
+        # numba's compilations during the run: a group's calls that compile a kernel
+        # are set apart from its timings (net.timings()), as its first step is
+        self._compiling: dict = {}
+        compiles = CompileWatch(on_start=self._compiles)
+        compiles.install()
         t0 = time.perf_counter()
-        t1 = None
+        t1 = c1 = None
         started = []
         try:
             for ob in self.observers:
                 ob.start(self)
                 started.append(ob)
+            # (an observer's hook that does nothing is not called at every step)
+            before = _hooked(self.observers, "before_step")
+            after = _hooked(self.observers, "after_step")
             for i in range(self.steps):
                 if net.stop_requested:
                     self.request_stop(net.stop_requested)
-                for ob in self.observers:
+                for ob in before:
                     ob.before_step(self, net.step_count)
                 if self._stop_at is not None and net.step_count >= self._stop_at[0]:
                     self.request_stop(self._stop_at[1])
@@ -196,8 +244,13 @@ class RunLoop:
                 done += 1
                 if done == 1:
                     t1 = time.perf_counter()   # after the first step (compilation, peers' first message)
+                    c1 = compiles.seconds
+                    if net.steps_taken == 1:
+                        net.mark_first_step()
+                if self._compiling:
+                    self._set_apart(net)
                 self._calibrate(net)
-                for ob in self.observers:
+                for ob in after:
                     ob.after_step(self, net.step_count - 1)
         except NeurosimError as e:
             stopped, error = "error", e
@@ -206,10 +259,16 @@ class RunLoop:
                 pf.settle()
             for sig, h in old.items():
                 signal.signal(sig, h)
+            compiles.remove()
+            if self._compiling:
+                self._set_apart(net)
         t_end = time.perf_counter()
-        steady = round((done - 1) / (t_end - t1), 2) if done > 1 and t_end > t1 else None
+        # the steady rate: after the first step, without the later compilations
+        t_steady = t_end - t1 - (compiles.seconds - c1) if t1 is not None else 0.0
+        steady = round((done - 1) / t_steady, 2) if done > 1 and t_steady > 0 else None
         outcome = Outcome(done, start, net.step_count, stopped, error, round(t_end - t0, 4), steady,
-                          net.plan.parallel_generations())
+                          net.plan.parallel_generations(), round(t1 - t0, 4) if t1 is not None else None,
+                          compiles.kernels, round(compiles.seconds, 4))
         end_error = None
         for ob in started:
             try:
@@ -220,6 +279,22 @@ class RunLoop:
             outcome.error, outcome.stopped = end_error, "error"
         return outcome
 
+
+    def _compiles(self) -> None:
+        # (on the compiling thread) a compilation starts: if it is in a group's step
+        # after the network's first step (which is set apart whole), that call
+        # of the group — the compilation, numba writing its cache, the work — will
+        # be set apart from its timings when it has ended
+        if self.net.steps_taken >= 1:
+            task = compiling_task(sys._getframe(1))
+            if task is not None and task not in self._compiling:
+                self._compiling[task] = (task.time_s, task.calls)
+
+    def _set_apart(self, net) -> None:
+        for task, (s0, c0) in list(self._compiling.items()):
+            if task.calls > c0:                 # (its call has ended)
+                net.set_apart(task.name, task.time_s - s0, task.calls - c0)
+                del self._compiling[task]
 
     # The threads pass is applied once per network, on the steps it has run since
     # it was built (not its step number: a resumed run measures its own steps).
@@ -243,3 +318,12 @@ def _measured(net, snapshot) -> dict[str, float]:
         if t.calls > c0:
             out[t.name] = 1e6 * (t.time_s - s0) / (t.calls - c0)
     return out
+
+
+def _hooked(observers, name: str) -> list:
+    """The observers whose hook ``name`` is their own (not :class:`Observer`'s no-op)."""
+    base = getattr(Observer, name)
+    return [ob for ob in observers if getattr(type(ob), name, base) is not base]
+
+
+# ------------------------------------------------------------- compilation

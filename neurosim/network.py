@@ -11,6 +11,7 @@ from .errors import BuildError, NeurosimError, SpecError, did_you_mean
 from .group import Group, InputInfo, Port
 from .links import InputLink
 from .loop import Observer, Progress, RunLoop, _Call
+from .profiling import CompileNotice
 from .params import ParamValues, resolve_params
 from .registry import GROUPS, RULES, TOPOLOGIES
 from .plan import Plan, with_prefetch, with_threads
@@ -67,6 +68,8 @@ class Network:
         self.prefetcher = None
         self.steps_taken = 0          # steps computed since the build (a resumed run counts from 0)
         self.calibration = None       # task timings at the end of the run loop's warm-up
+        self._first: dict | None = None       # task timings after the first step (see timings())
+        self._apart: dict[str, tuple[float, int]] = {}   # later calls that compiled, by task
         try:
             self._build()
             plan = self.base_plan
@@ -310,8 +313,8 @@ class Network:
             obs.append(_RecorderCall(recorder))
         if on_step is not None:
             obs.append(_Call(on_step))
-        if progress:
-            obs.append(Progress())
+        if progress:   # (the bar, and a line saying when its first step compiles kernels)
+            obs += [CompileNotice(), Progress()]
         outcome = RunLoop(self, steps, obs, handle_signals=handle_signals).run()
         if outcome.error is not None:
             raise outcome.error
@@ -357,14 +360,46 @@ class Network:
     def reset_timings(self) -> None:
         for task in self.plan.tasks():
             task.time_s, task.calls = 0.0, 0
+        self._first = None
+        self._apart.clear()
+
+    def mark_first_step(self) -> None:
+        """Keep the first step out of :meth:`timings` (the run loop calls this
+        after the network's first step, in which the numba kernels load from their
+        cache or compile: seconds, against µs for the steps after)."""
+        if self._first is None:
+            self._first = {t.name: (t.time_s, t.calls) for t in self.plan.tasks()}
+
+    def set_apart(self, task: str, seconds: float, calls: int) -> None:
+        """Keep ``calls`` calls of task ``task`` taking ``seconds`` out of
+        :meth:`timings`: calls after the first step that compiled a kernel (the run
+        loop's compile watch)."""
+        s, c = self._apart.get(task, (0.0, 0))
+        self._apart[task] = (s + seconds, c + calls)
 
     def timings(self) -> dict[str, dict]:
-        """Per local group: mean µs per call, calls, total seconds."""
+        """Per local group: mean µs per call, calls, total seconds — without the
+        first step and the calls that compiled a numba kernel after it, when they
+        ran through the run loop (``first_s``: the group's time in the first step,
+        where its kernels loaded or compiled; ``compile_s``: the calls that compiled
+        after it). A group that ran only in such calls shows them."""
         out = {}
+        first = self._first or {}
         for task in self.plan.tasks():
-            if task.group is not None:
-                out[task.name] = {"mean_us": round(task.mean_us, 3), "calls": task.calls,
-                                  "total_s": round(task.time_s, 6)}
+            if task.group is None:
+                continue
+            s0, c0 = first.get(task.name, (0.0, 0))
+            s1, c1 = self._apart.get(task.name, (0.0, 0))
+            if task.calls <= c0 + c1:
+                s0 = c0 = s1 = c1 = 0
+            total, calls = task.time_s - s0 - s1, task.calls - c0 - c1
+            d = {"mean_us": round(1e6 * total / calls if calls else 0.0, 3), "calls": calls,
+                 "total_s": round(total, 6)}
+            if c0:
+                d["first_s"] = round(s0, 6)
+            if c1:
+                d["compile_s"] = round(s1, 6)
+            out[task.name] = d
         return out
 
     # ----------------------------------------------------------------- state
@@ -475,6 +510,8 @@ def _fits(saved, current, grows: bool) -> bool:
 
 class _RecorderCall(Observer):
     """A :class:`~neurosim.record.Recorder` the caller opened and closes, as an observer."""
+
+    profile_as = "recording"
 
     def __init__(self, recorder):
         self.recorder = recorder

@@ -1,5 +1,5 @@
 """Benchmarks: ``python tools/bench.py AREA [--json] [--quick]`` prints one JSON
-object of figures measured in this run (AREA: engine, world, vision, zenoh, ratslam, mcn, lpmp, place).
+object of figures measured in this run (AREA: engine, world, vision, zenoh, ratslam, mcn, lpmp, place, view).
 
 Speed targets are measured here, never asserted in timed tests: the machines are
 shared and noisy, so compare ratios measured in the same run."""
@@ -23,6 +23,7 @@ AREAS = {
     "mcn": ["bench_mcn"],
     "lpmp": ["bench_place"],
     "place": ["bench_place", "bench_context"],
+    "view": ["bench_view"],
 }
 
 
