@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from neurosim.cli import main
+from neurosim.profiling import CompileNotice
 from neurosim.network import build
 from neurosim.record import load_recording
 from neurosim.spec import load_spec
@@ -43,9 +44,11 @@ def run(command: str, capsys) -> tuple[int, list[str]]:
     capsys.readouterr()
     code = main(argv[1:])
     cap = capsys.readouterr()
-    # the progress bar (on stderr) is not part of what the page shows
+    # the progress bar (on stderr) is not part of what the page shows, nor the
+    # first run's compile notice (it depends on the numba cache, not on the command)
     lines = [line for chunk in (cap.out + cap.err).splitlines() for line in chunk.split("\r")]
-    return code, [line for line in lines if line.strip() and not PROGRESS.search(line)]
+    return code, [line for line in lines if line.strip() and not PROGRESS.search(line)
+                  and line != CompileNotice.MESSAGE]
 
 
 def matches(shown: str, printed: str) -> bool:
