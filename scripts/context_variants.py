@@ -26,8 +26,10 @@ learns: at most every other one).
   coverage of each combined model tested against LPMP's.
 
 - Experiment 2 on Nordland (``nordland_experiment2``): learn on the summer
-  traverse, explore the winter one (frames ``--nordland-start`` … + ``--nordland-frames``,
-  the same frame numbers: frame k of summer is frame k of winter). The networks are
+  traverse, explore the winter one (the test frames ``--test C:D``, default
+  400:700, ``--quick`` 400:550; ``--range`` is its alias, ``--nordland-start S``
+  / ``--nordland-frames N`` the older form of ``--test S:S+N``; the same frame
+  numbers: frame k of summer is frame k of winter). The networks are
   the six model files with the synthetic robot and camera replaced by
   ``io.nordland`` (64×32 grey frames of a forward cab camera): one image per frame
   (view_W = 64, the frame), its columns spread over the azimuth code as a panorama's
@@ -38,7 +40,15 @@ learns: at most every other one).
   the 3 learned nearest in frames). Skipped with a message when the data is absent
   (``neurosim.data.data_root()/nordland``).
 
-``python scripts/context_variants.py --out DIR [--quick] [--no-nordland]`` prints
+Calibration and test (issue 19, item 2): nothing is chosen on Nordland frames
+in this run. RT = 0.8 and RT_g = 0.5 were calibrated on the synthetic route
+cxt_abc (below); the Nordland front end's scale (r_big 6 px, 8 PoIs 6 px
+apart) is the one lpmp_nordland.py chose on frames 100:400, which are
+therefore this script's calibration range (``--calibrate``, default 100:400,
+``--quick`` 100:250) and the test frames may not overlap them (a one-line
+error, exit 2). Both are printed and written to results.json.
+
+``python scripts/context_variants.py --out DIR [--quick] [--no-nordland] [--test C:D]`` prints
 the verdict of the paper's claims (``verdict.py``; progress and the table of places
 learned, coverage, 3WD, MAP and WNR per model go to stderr) and writes results.json, exp1.png, exp2_scores.png, exp2_framerate.png. ``--quick``: 600×120
 panoramas, 176-px images, twice the spacings, 150 Nordland frames (300 full).
@@ -69,6 +79,7 @@ from neurosim import eval as ev  # noqa: E402
 from neurosim.network import build  # noqa: E402
 from neurosim.spec import load_spec  # noqa: E402
 import verdict as V  # noqa: E402
+import data_options as O  # noqa: E402
 
 WORLD = ROOT / "groups" / "io" / "world" / "cxt_abc.yaml"
 NETS = ROOT / "networks"
@@ -153,6 +164,11 @@ NORDLAND_PARAMS = {"view_width": 64, "n_views": 1, "kappa": 2, "gist": "profgab"
 #: coverage radius on Nordland (frames): 2 learning steps as on the route (a place at most every
 #: other frame), which is also the ± tolerance of the project's place-recognition protocol
 NORDLAND_RADIUS = float(ev.TOLERANCE)
+#: the Nordland calibration and test frames (issue 19, item 2): the test after the frames the front end was tuned on
+SPLIT = O.Split(calibrate="100:400", test="400:700", quick=150)
+#: the fixed values tuned before on Nordland frames: the front end's scale, lpmp_nordland.py's
+TUNED = (O.Tuned("the Nordland front end's scale (r_big 6 px, 8 PoIs 6 px apart), lpmp_nordland.py's",
+                 (100, 400), "Nordland frames", "lpmp_nordland.py: chosen among six variants"),)
 
 
 def _resolved(name: str) -> dict:
@@ -400,14 +416,36 @@ def plots(out: Path, e1: dict, e2: dict, vig):
     plt.close(fig)
 
 
+def nordland_split(args):
+    """(calibration, test) Nordland frames of the run, None when the part is skipped
+    or the data absent (the part then says so)."""
+    legacy = args.nordland_start is not None or args.nordland_frames is not None
+    if legacy and (args.test is not None or args.range is not None):
+        raise O.UsageError("--nordland-start / --nordland-frames: the older form of --test; give one of them")
+    if args.no_nordland or not nordland_available()[1]:
+        return None
+    n = min(O.nordland_count("summer"), O.nordland_count("winter"))
+    if args.nordland_start is not None:
+        a = args.nordland_start
+        args.test = f"{a}:{a + (args.nordland_frames or (SPLIT.quick if args.quick else 300))}"
+    cal, test = O.split_ranges(args, n, SPLIT, args.quick, args.nordland_frames)
+    O.check_tuned(test, TUNED, "Nordland frames", "--nordland-start" if args.nordland_start is not None else
+                  "--range" if args.range is not None else "--test")
+    return cal, test
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = O.Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default=str(ROOT / "results" / "context_variants"))
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--no-nordland", action="store_true", help="skip the Nordland part")
-    ap.add_argument("--nordland-start", type=int, default=100, help="first frame (skips the station)")
-    ap.add_argument("--nordland-frames", type=int, default=None, help="frames (default 150 quick, 300 full)")
+    O.add_split(ap, SPLIT, "Nordland frames of each season", "nothing in this run: the front end's scale was "
+                                                            "chosen on 100:400 by lpmp_nordland.py")
+    ap.add_argument("--nordland-start", type=int, default=None, help="the older form of --test: the first frame")
+    ap.add_argument("--nordland-frames", type=int, default=None,
+                    help="the first N frames of the test range (default 150 quick, 300 full)")
     args = ap.parse_args(argv)
+    split = nordland_split(args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     s = settings(args.quick)
@@ -422,8 +460,11 @@ def main(argv=None) -> int:
         nord = {"skipped": "--no-nordland"}
     else:
         print("experiment 2 on Nordland (learn summer, explore winter)", file=sys.stderr, flush=True)
-        nord = nordland_experiment2(out, args.nordland_start,
-                                    args.nordland_frames or (150 if args.quick else 300))
+        if split is None:
+            nord = nordland_experiment2(out, 0, 0)              # says the data is absent
+        else:
+            nord = nordland_experiment2(out, split[1][0], split[1][1] - split[1][0])
+            nord["calibration_range"] = list(split[0])
     res = {"quick": args.quick, "settings": s, "experiment1": e1, "experiment2": e2, "ordering": order,
            "nordland": nord, "coverage": COVERAGE_DOC, "seconds": time.perf_counter() - t0}
     try:
@@ -435,9 +476,13 @@ def main(argv=None) -> int:
                           "exploration_offset_m": s["offset"]},
             "nordland": ({"frames": nord["frames"], "learned": "summer", "explored": "winter"} if "frames" in nord
                          else {"skipped": nord.get("skipped")})}
+    calib = test = None
+    if split is not None and "frames" in nord:
+        calib, test = O.range_report(split[0], split[1], "Nordland frames", {}, TUNED,
+                                     "RT = 0.8 and RT_g = 0.5 were calibrated on the synthetic route cxt_abc")
     V.report(out, __file__, claims(e1, e2, nord), res, args, data,
              f"verdict of context_variants.py (route cxt_abc{', Nordland' if 'frames' in nord else ''}"
-             f"{', quick' if args.quick else ''})")
+             f"{', quick' if args.quick else ''})", calibration=calib, test=test)
     return 0
 
 
@@ -562,4 +607,4 @@ def claims(e1: dict, e2: dict, nord: dict) -> list:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(O.run_main(main))

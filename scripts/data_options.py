@@ -1,7 +1,11 @@
 """Options every experiment script on real data takes (issue 19), written once:
 ``--data-root DIR`` (else ``$NEUROSIM_DATA``, else ``../shared/data``),
 ``--range A:B`` (which frames or log rows; ``A:`` to the end, ``:B`` from the
-start, negative values count from the end as in Python), ``--environment`` (TUC:
+start, negative values count from the end as in Python), ``--calibrate A:B`` and
+``--test C:D`` (issue 19, item 2: the frames or rows every tuned value is chosen
+on, and the disjoint ones every figure is reported on; same syntax; in the
+scripts that take them ``--range`` is an alias of ``--test``; :func:`add_split`,
+:func:`split_ranges`, :func:`check_tuned`), ``--environment`` (TUC:
 ``Corridor`` or ``Lecture_Hall``), and the one-line error with exit status 2 for
 a user's mistake — a bad option, a range outside the data, an environment
 whose files are absent (named) — instead of a traceback. Not an experiment
@@ -11,6 +15,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -155,3 +160,114 @@ def run_main(main, argv=None):
 
 def format_range(rng: tuple[int, int]) -> str:
     return f"{rng[0]}:{rng[1]}"
+
+
+# ------------------------------------------------ calibration and test ranges
+@dataclass(frozen=True)
+class Split:
+    """A script's default calibration and test ranges over the ``n`` items of its
+    data (``A:B`` text, or a function of ``n`` giving it), and how many of each a
+    quick run keeps (the first ``quick``). The defaults must not overlap: the
+    tests parse every script's ``SPLIT`` without running a model."""
+    calibrate: object
+    test: object
+    quick: int | None = None
+    what: str = "frames"
+
+    def texts(self, n: int) -> tuple[str, str]:
+        return tuple(x(n) if callable(x) else x for x in (self.calibrate, self.test))
+
+    def defaults(self, n: int, quick: bool = False) -> tuple[tuple[int, int], tuple[int, int]]:
+        """(calibration, test) of the defaults over ``n`` items (the quick windows when ``quick``)."""
+        c, t = self.texts(n)
+        cal, test = parse_range(c, n, self.what, "--calibrate"), parse_range(t, n, self.what, "--test")
+        q = self.quick if quick else None
+        return first(cal, q), first(test, q)
+
+
+@dataclass(frozen=True)
+class Tuned:
+    """A value tuned in the past on recorded data, outside this run: what it is,
+    the range of ``data`` it was chosen on, and the script or file that says so.
+    A test range overlapping it is refused (:func:`check_tuned`)."""
+    what: str
+    range: tuple[int, int]
+    data: str = "Nordland frames"
+    source: str = ""
+
+    def to_dict(self) -> dict:
+        return {"what": self.what, "range": list(self.range), "data": self.data, "source": self.source}
+
+
+def add_split(ap, split: Split, what: str, chosen: str):
+    """``--calibrate A:B``, ``--test C:D`` and ``--range`` (an alias of ``--test``,
+    kept for the commands written before them). ``chosen``: what the script
+    chooses on the calibration range, for the help."""
+    c, t = (x if isinstance(x, str) else (x.__doc__ or "see the docstring") for x in (split.calibrate, split.test))
+    q = f"; --quick: the first {split.quick} of each" if split.quick else ""
+    ap.add_argument("--calibrate", default=None, metavar="A:B",
+                    help=f"{what} the tuned values are chosen on ({chosen}); same syntax as --test, must not "
+                         f"overlap it (default {c}{q})")
+    ap.add_argument("--test", default=None, metavar="C:D",
+                    help=f"{what} every figure is reported on: indices C (included) to D (excluded); 'C:' to the "
+                         f"end, negative values from the end, written --test=-300: (default {t}{q})")
+    ap.add_argument("--range", default=None, metavar="C:D", help="an alias of --test (the older name)")
+
+
+def split_ranges(args, n: int, split: Split, quick: bool = False, test_first: int | None = None):
+    """(calibration, test) index ranges of a run: ``--test`` (or its alias
+    ``--range``) and ``--calibrate``, else the script's defaults, each checked
+    to lie in the ``n`` items of the data; a quick run keeps the first
+    ``split.quick`` of each, ``test_first`` (``--frames``) the first N of the
+    test range. Overlapping ranges are a UsageError naming both."""
+    what = split.what
+    c_default, t_default = split.texts(n)
+    if getattr(args, "test", None) is not None and getattr(args, "range", None) is not None:
+        raise UsageError(f"--range {args.range} and --test {args.test}: --range is an alias of --test; give one")
+    if getattr(args, "test", None) is not None:
+        t_opt, t_text = "--test", args.test
+    elif getattr(args, "range", None) is not None:
+        t_opt, t_text = "--range", args.range
+    else:
+        t_opt, t_text = "--test", t_default
+    test = parse_range(t_text, n, what, t_opt)
+    c_text = args.calibrate if getattr(args, "calibrate", None) is not None else c_default
+    cal = parse_range(c_text, n, what, "--calibrate")
+    q = split.quick if quick else None
+    cal, test = first(cal, q), first(test, test_first or q)
+    check_disjoint(cal, test, what, t_opt)
+    return cal, test
+
+
+def check_disjoint(cal: tuple[int, int], test: tuple[int, int], what: str = "frames", test_option: str = "--test"):
+    """A UsageError (one line, naming both ranges) when they share an item."""
+    lo, hi = max(cal[0], test[0]), min(cal[1], test[1])
+    if lo < hi:
+        raise UsageError(f"--calibrate {format_range(cal)} and {test_option} {format_range(test)} overlap on {what} "
+                         f"{lo}:{hi}: tuned values must be chosen on {what} the figures are not reported on; "
+                         f"give disjoint ranges")
+
+
+def check_tuned(test: tuple[int, int], tuned, data: str, test_option: str = "--test"):
+    """Refuse (a UsageError naming both ranges) a test range overlapping the
+    range a fixed value in use was tuned on (``tuned``: :class:`Tuned` items; only
+    those of ``data``, e.g. "Nordland frames", are compared)."""
+    for t in tuned:
+        if t.data != data:
+            continue
+        lo, hi = max(t.range[0], test[0]), min(t.range[1], test[1])
+        if lo < hi:
+            raise UsageError(f"{test_option} {format_range(test)} overlaps {data} {format_range(t.range)}, where "
+                             f"{t.what} was tuned ({t.source or 'see the docstring'}): a figure on them is not a "
+                             f"test; give a test range outside {format_range(t.range)}")
+
+
+def range_report(cal: tuple[int, int], test: tuple[int, int], data: str, chosen: dict, tuned=(),
+                 note: str = "") -> tuple[dict, dict]:
+    """The ``calibration`` and ``test`` entries of results.json: the ranges, the
+    data they index, what was chosen on the calibration range (name → value) and
+    the fixed values tuned before this run (:class:`Tuned`)."""
+    c = {"data": data, "range": list(cal), "chosen": chosen, "tuned_before": [t.to_dict() for t in tuned]}
+    if note:
+        c["note"] = note
+    return c, {"data": data, "range": list(test)}

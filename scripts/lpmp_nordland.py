@@ -13,8 +13,17 @@ curve of the best place cell's activity (AUC, max F1), prints the verdict
 
 Front end scaled to the frames (Tab. 1 Fig. 12 column shrunk: 8×8 views of
 radius 6 px, 8 focus points, DoG σ 1/2 px); ρ_L = 0.25 was chosen among six
-variants (RT, ρ_L, view radius, interpretations, g^ρ) on frames 100–400, so the
-quick figure is not an independent test — the full traverse mostly is.
+variants (RT, ρ_L, view radius, interpretations, g^ρ) on frames 100–400 (RT
+stayed networks/lpmp.yaml's 0.7, calibrated on the synthetic room). Those
+frames are therefore the calibration range (``--calibrate``, default 100:400)
+and the figures are reported on a disjoint test range (``--test``, default
+400: to the end; ``--quick``: the first 300 of each, 100:400 and 400:700); a
+test range overlapping 100:400 is refused (one line, exit 2), whatever
+``--calibrate`` says, since the fixed values were tuned there. ρ_L itself is re-chosen in every
+run on the calibration range among ``--choose-rho-l`` (default 0.25 0.5 1.0:
+the highest recall@1 of the one protocol below; measured on 100:400 in the
+quick run: 0.167, 0.123, 0.116, so 0.25 as before) and the test range is
+reported with it; ``--choose-rho-l 0.25`` keeps it fixed.
 
 The network is networks/lpmp.yaml with the synthetic robot and camera
 replaced by io.nordland and the front end scaled to the 64×32 frames (the
@@ -27,15 +36,17 @@ database entries): the single patch-normalised image compared by SAD and the
 frames where places were learned; the sequences run over the frames between),
 with the place cells scored the same way (``same_protocol``).
 
-    python scripts/lpmp_nordland.py [--out DIR] [--quick] [--every N] [--range A:B] [--frames N]
-                                    [--data-root DIR]
+    python scripts/lpmp_nordland.py [--out DIR] [--quick] [--every N] [--calibrate A:B] [--test C:D]
+                                    [--frames N] [--choose-rho-l V …] [--data-root DIR]
 
-``--range`` selects frames A:B of each season (default 100: to the end, which
-skips the station; ``--start`` / ``--frames`` as before: the range from
-``--start``, its first N frames; ``--quick``: the first 300).
+``--test`` selects the frames C:D of each season every figure is reported on
+(``--range`` is its alias, ``--start S`` the older form of ``--test S:``;
+``--frames N``: its first N frames); ``--calibrate`` the frames the tuned values
+are chosen on. Both are printed and written to results.json.
 """
 from __future__ import annotations
 
+import sys
 import time
 
 import numpy as np
@@ -49,6 +60,15 @@ from neurosim.network import build
 from neurosim.spec import load_spec
 
 LEARNED = {"pr", "prph", "ec", "ph_theta", "ph_phi"}
+
+#: calibration on the frames ρ_L and the front end were tuned on, test after them (issue 19, item 2)
+SPLIT = O.Split(calibrate="100:400", test="400:", quick=300)
+#: the fixed values of this script tuned before on Nordland frames (the docstring)
+TUNED = (O.Tuned("ρ_L = 0.25 and the front end's scale (view radius 6 px, 8 focus points; RT, interpretations, "
+                 "g^ρ kept)", (100, 400), "Nordland frames", "lpmp_nordland.py: chosen among six variants"),)
+#: ρ_L of the Nordland variant (chosen on TUNED's frames), and the values it is re-chosen among
+RHO_L = 0.25
+RHO_L_CANDIDATES = (0.25, 0.5, 1.0)
 
 
 def nordland_network(path, fov: float, vfov: float):
@@ -98,15 +118,49 @@ def run_season(doc_path, season, rng_frames, learn_every, snap=None, progress=Tr
     return np.asarray(acts), out, counts
 
 
+def evaluate(out, rng_frames, args, rho_l: float, name: str = "lpmp_nordland.yaml", progress: str = "") -> dict:
+    """Learn a place every ``args.every`` summer frames of ``rng_frames``, query the
+    winter ones; the place cells' scores in the one protocol of the baselines."""
+    n = rng_frames[1] - rng_frames[0]
+    doc = nordland_network(out / name, args.fov, args.fov / 2)
+    cap = n // args.every + 8
+    doc["params"].update({"width": 64, "height": 32, "alpha": 1.0, "dog_sigma1": 1.0, "dog_sigma2": 2.0,
+                          "dog_size": 5, "view": [8, 8], "radius": 6.0, "n_points": 8,
+                          "rho1": 0.2, "rho2": 1.0, "diffusion": "gaussian", "stm": 0, "rho_l": rho_l,
+                          "places": cap, "landmarks": cap * 8 + 16, "triplets": cap * 8 + 16})
+    doc["groups"]["focus"]["params"]["inhibition_radius"] = 6.0
+    for kv in args.set:
+        k, v = kv.split("=", 1)
+        doc["params"][k] = yaml.safe_load(v)
+    path = out / name
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    _, snap, counts = run_season(path, "summer", rng_frames, args.every, desc=f"{progress}summer (learning)")
+    acts, _, _ = run_season(path, "winter", rng_frames, 0, snap=snap, desc=f"{progress}winter")
+    n_places = counts["ec"]
+    S = acts[:, :n_places]
+    place_frames = np.arange(n_places) * args.every          # learn_signal period from step 0
+    q = np.arange(n)
+    _, imgs_s = O.nordland_images("summer", rng_frames)
+    _, imgs_w = O.nordland_images("winter", rng_frames)
+    same = ev.place_recognition(S, q, place_frames, 2, ~ev.dark_frames(imgs_w), ~ev.dark_frames(imgs_s)[place_frames])
+    return {"doc": doc, "S": S, "counts": counts, "n_places": n_places, "place_frames": place_frames, "q": q,
+            "imgs": (imgs_s, imgs_w), "same": same}
+
+
 def main(argv=None):
     ap = O.Parser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=None, help="output folder (default results/lpmp_nordland/)")
-    ap.add_argument("--quick", action="store_true", help="300 frames instead of the whole traverse")
+    ap.add_argument("--quick", action="store_true", help="300 frames of each range instead of all of them")
     ap.add_argument("--every", type=int, default=10, help="learn a place every N summer frames")
     ap.add_argument("--fov", type=float, default=60.0, help="horizontal field of view of the cab camera [deg]")
-    ap.add_argument("--start", type=int, default=100, help="first frame index without --range (skips the station)")
-    ap.add_argument("--frames", type=int, default=None, help="the first N frames of the range (default: all)")
-    O.add_range(ap, "frames of each season", None)
+    ap.add_argument("--start", type=int, default=None, help="the older form of --test START: (the test range from "
+                                                             "this frame to the end)")
+    ap.add_argument("--frames", type=int, default=None, help="the first N frames of the test range (default: all)")
+    O.add_split(ap, SPLIT, "frames of each season", "ρ_L among --choose-rho-l; the front end was chosen on "
+                                                    "100:400")
+    ap.add_argument("--choose-rho-l", type=float, nargs="+", default=list(RHO_L_CANDIDATES), metavar="V",
+                    help="choose ρ_L on the calibration range among these values (default "
+                         f"{' '.join(f'{v:g}' for v in RHO_L_CANDIDATES)}; one value: ρ_L fixed)")
     O.add_data_root(ap)
     ap.add_argument("--set", nargs="*", default=[], metavar="K=V",
                     help="network parameters of the variant, e.g. rt=0.6 rho_l=1.0")
@@ -115,45 +169,48 @@ def main(argv=None):
         raise O.UsageError(f"--frames {args.frames}: expected at least 1")
     if args.every < 1:
         raise O.UsageError(f"--every {args.every}: expected at least 1")
+    if args.start is not None:
+        if args.test is not None or args.range is not None:
+            raise O.UsageError(f"--start {args.start}: the older form of --test {args.start}:; give one of them")
+        args.test = f"{args.start}:"
     O.use_data_root(args.data_root)
     n_total = min(O.nordland_count("summer"), O.nordland_count("winter"))
-    rng_frames = O.parse_range(args.range if args.range is not None else f"{args.start}:", n_total,
-                               option="--range" if args.range is not None else "--start")
-    rng_frames = O.first(rng_frames, args.frames or (300 if args.quick else None))
+    t_opt = "--range" if args.range is not None else "--start" if args.start is not None else "--test"
+    if args.start is not None:
+        O.parse_range(args.test, n_total, option="--start")          # the error names the option typed
+    cal, rng_frames = O.split_ranges(args, n_total, SPLIT, args.quick, args.frames)
+    O.check_tuned(rng_frames, TUNED, "Nordland frames", t_opt)
     n = rng_frames[1] - rng_frames[0]
     out = C.out_dir(args.out, __file__)
     t0 = time.perf_counter()
-    doc = nordland_network(out / "lpmp_nordland.yaml", args.fov, args.fov / 2)
-    cap = n // args.every + 8
-    doc["params"].update({"width": 64, "height": 32, "alpha": 1.0, "dog_sigma1": 1.0, "dog_sigma2": 2.0,
-                          "dog_size": 5, "view": [8, 8], "radius": 6.0, "n_points": 8,
-                          "rho1": 0.2, "rho2": 1.0, "diffusion": "gaussian", "stm": 0, "rho_l": 0.25,
-                          "places": cap, "landmarks": cap * 8 + 16, "triplets": cap * 8 + 16})
-    doc["groups"]["focus"]["params"]["inhibition_radius"] = 6.0
-    for kv in args.set:
-        k, v = kv.split("=", 1)
-        doc["params"][k] = yaml.safe_load(v)
-    path = out / "lpmp_nordland.yaml"
-    path.write_text(yaml.safe_dump(doc, sort_keys=False))
-    _, snap, counts = run_season(path, "summer", rng_frames, args.every, desc="summer (learning)")
-    acts, _, _ = run_season(path, "winter", rng_frames, 0, snap=snap, desc="winter")
-    n_places = counts["ec"]
-    S = acts[:, :n_places]
-    place_frames = np.arange(n_places) * args.every          # learn_signal period from step 0
-    q = np.arange(n)
+    rho_l, chosen_on = RHO_L, {}
+    cands = list(args.choose_rho_l or ())
+    if any(kv.split("=", 1)[0] == "rho_l" for kv in args.set):        # --set rho_l=… fixes it
+        cands = []
+    elif len(cands) == 1:
+        rho_l, cands = cands[0], []
+    for v in cands:
+        r = evaluate(out, cal, args, v, "lpmp_nordland_calibration.yaml", f"calibration ρ_L={v:g} ")
+        chosen_on[f"{v:g}"] = ev.summary_row(r["same"])
+        print(f"calibration {O.format_range(cal)}: ρ_L = {v:g}, recall@1 {r['same']['recall_at_1']:.3f}",
+              file=sys.stderr, flush=True)
+    if cands:
+        rho_l = max(cands, key=lambda v: chosen_on[f"{v:g}"]["recall_at_1"])
+    run = evaluate(out, rng_frames, args, rho_l)
+    doc, S, counts, n_places = run["doc"], run["S"], run["counts"], run["n_places"]
+    place_frames, q, same = run["place_frames"], run["q"], run["same"]
+    imgs_s, imgs_w = run["imgs"]
     G = np.abs(q[:, None] - place_frames[None, :]) <= 2
     P, R, _ = ev.precision_recall_best_match(S, G)
     r1 = ev.recall_at_k(S, G, 1)
     nearest = np.argmin(np.abs(q[:, None] - place_frames[None, :]), axis=1)
     lit = S.max(axis=1) > 0
     # the baselines and the place cells in one protocol, on the same frames and database
-    _, imgs_s = O.nordland_images("summer", rng_frames)
-    _, imgs_w = O.nordland_images("winter", rng_frames)
     base = ev.image_baselines(imgs_w, imgs_s, db_keep=place_frames)
     dark = base.pop("dark")
-    same = ev.place_recognition(S, q, place_frames, 2, ~ev.dark_frames(imgs_w), ~ev.dark_frames(imgs_s)[place_frames])
     table = {**base, f"LPMP (a place every {args.every} frames)": same}
-    res = {"frames": n, "range": list(rng_frames), "every": args.every, "fov_deg": args.fov,
+    res = {"frames": n, "range": list(rng_frames), "calibration_range": list(cal), "every": args.every,
+           "fov_deg": args.fov,
            "places_learned": n_places, "landmarks": counts["pr"], "triplets": counts["prph"],
            "recall_at_1_pm2": r1, "pr_auc": ev.auc(P, R), "max_f1": ev.max_f1(P, R),
            "recall_at_100_precision": ev.recall_at_precision(P, R, 1.0),
@@ -161,6 +218,9 @@ def main(argv=None):
            "chance_recall_at_1": 1.0 / max(n_places, 1),
            "settings": {k: doc["params"][k] for k in ("rt", "rho_l", "n_points", "competition", "interpretations",
                                                          "view", "radius", "rho1", "rho2", "diffusion")},
+           "rho_l_calibration": ({"candidates": cands, "on": list(cal), "chosen": rho_l,
+                                  "scores": chosen_on} if cands else
+                                 {"fixed": rho_l, "tuned_on": list(TUNED[0].range) if rho_l == RHO_L else None}),
            "same_protocol": ev.summary_row(same),
            "baselines": {k: ev.summary_row(v) for k, v in base.items()},
            "protocol": {"database": f"summer frames of the learned places (every {args.every})",
@@ -182,15 +242,23 @@ def main(argv=None):
     f.tight_layout()
     f.savefig(out / "nordland_pr.png", dpi=110)
     plt.close(f)
-    print(ev.format_comparison(table, f"Nordland frames {rng_frames[0]}:{rng_frames[1]}, summer database (the "
+    print(ev.format_comparison(table, f"Nordland frames {rng_frames[0]}:{rng_frames[1]} (test range; calibration "
+                                      f"{cal[0]}:{cal[1]}), summer database (the "
                                       f"{n_places} learned places), winter queries, ±2 frames, dark frames "
                                       f"skipped (model and baselines, one protocol):"))
+    calib, test = O.range_report(cal, rng_frames, "Nordland frames",
+                                 {"ρ_L": rho_l} if cands else {},
+                                 () if cands else TUNED,
+                                 "" if cands else "ρ_L fixed (--choose-rho-l with one value, or --set)")
+    if cands:
+        calib["tuned_before"] = [O.Tuned("the front end's scale (view radius 6 px, 8 focus points)", TUNED[0].range,
+                                         TUNED[0].data, TUNED[0].source).to_dict()]
     V.report(out, __file__, claims(res),
              {"summary": res, "precision": P[::max(1, len(P) // 500)], "recall": R[::max(1, len(R) // 500)]},
              args, {"dataset": "nordland", "seasons": {"learned": "summer", "queries": "winter"},
                     "frames": list(rng_frames)},
              f"verdict of lpmp_nordland.py (Nordland frames {rng_frames[0]}:{rng_frames[1]}, a place every "
-             f"{args.every} frames{', quick' if args.quick else ''})")
+             f"{args.every} frames{', quick' if args.quick else ''})", calibration=calib, test=test)
     return res
 
 

@@ -27,8 +27,12 @@ into ``--out`` (default ``results/mcn_eval/<dataset>``); options after the
 dataset's are passed to its module (``python scripts/mcn_eval.py --dataset
 nordland -- --help`` lists them):
 ``--range A:B`` (frames, or odometry rows), ``--data-root DIR``, and for
-tuc-corridor ``--environment Corridor|Lecture_Hall``. ``--quick`` runs each
-dataset in under 3 minutes.
+tuc-corridor ``--environment Corridor|Lecture_Hall``; for nordland
+``--calibrate A:B`` and ``--test C:D`` (the frames the MCN runs compared with
+the baselines are chosen on, and the disjoint ones every figure is reported on;
+``--range`` is an alias of ``--test`` there; defaults 100:400 and 400:).
+``--quick`` runs each dataset in a few minutes (nordland: about 3, as it runs
+every MCN on the calibration frames too).
 """
 from __future__ import annotations
 

@@ -1,15 +1,27 @@
 """RatSLAM vs PCNN–RatSLAM (../shared/papers/004_2e60a4223700f367.txt, Table 1 metrics
 and the template-activity / experience-map figures) on real and synthetic data.
 
-    python scripts/ratslam_eval.py --dataset nordland [--quick] [--range A:B] [--out DIR] [--data-root DIR]
+    python scripts/ratslam_eval.py --dataset nordland [--quick] [--calibrate A:B] [--test C:D] [--out DIR]
+                                   [--data-root DIR]
     python scripts/ratslam_eval.py --dataset world-night [--quick]
     python scripts/ratslam_eval.py --dataset tuc-corridor [--quick] [--environment Corridor|Lecture_Hall]
-                                   [--range A:B] [--data-root DIR]
+                                   [--calibrate A:B] [--test C:D] [--data-root DIR]
 
-``--range`` selects Nordland frames A:B of each season (default: all; ``--quick``:
-the first 300 of the range) or TUC odometry rows (default: all; ``--quick``:
-the first 6,000 of the range); ``--environment`` the TUC recording (its two
-files must be in the data root: a one-line error naming them otherwise).
+Calibration and test (issue 19, item 2): ``--test`` selects the Nordland frames
+of each season, or the TUC odometry rows, every figure is reported on
+(``--range`` is its alias); ``--calibrate`` the disjoint ones the tuned values
+are chosen on; both are printed and written to results.json. Nordland: the
+view-cell threshold σ_th of the sweep is chosen per network on the calibration
+frames (highest F1; default 100:400) and its F1 reported on the test frames
+(default 400: to the end; ``--quick``: the first 300 of each, 100:400 and
+400:700); the networks' own σ_th = 0.085 is OpenRatSLAM's St Lucia value, not
+tuned on these frames. TUC: the threshold on the proposals' similarity is
+chosen on the calibration rows (default the second half of the log, where it
+was first tried: rows 11,346: of the Corridor) among ``--proposal-thresholds``
+(the lowest mean error of the map among those that close a loop) and the
+test rows are the first half (``--quick``: the first 6,000 rows of each).
+``--environment`` the TUC recording (its two files must be in the data root: a
+one-line error naming them otherwise).
 
 - nordland: networks/ratslam.yaml and networks/pcnn_ratslam.yaml on the summer
   traverse, then (state carried over, no odometry between the two: a kidnap)
@@ -51,14 +63,18 @@ files must be in the data root: a one-line error naming them otherwise).
   with the proposals, 59.6 m of odometry alone, 13.4 m (8.9 m on the final
   map) with the true same-direction ones (the claim holds there, mean 42.0 m
   against 50.8 m, with 39 opposite-direction and 122 false closures among
-  478). A threshold on the proposals' similarity, tried on rows 11,346: as a
-  calibration range, does not make the loops beat the odometry there (σ = 0.7:
-  RMSE 35.8 m against 33.3 m; σ ≥ 0.8 leaves no closure), so every proposal is
-  kept (σ = 0). Odometry scale (Σ link lengths 223.7 m against 219.4 m of
-  ground-truth path in the quick window), time step (every 5th row of the
-  10 Hz log, dt = 0.5 s), the relaxation (OpenRatSLAM's γ = 0.5, 20 sweeps) and
-  the feeding of the proposals (t1 now, t2 earlier; the GT of both ends agrees
-  with the closures made) were checked and are not the cause.
+  478). These figures keep every proposal (σ = 0, ``--proposal-thresholds 0``).
+  A threshold on the proposals' similarity, tried on rows 11,346: as a
+  calibration range, did not make the loops beat the odometry there (σ = 0.7:
+  RMSE 35.8 m against 33.3 m; σ ≥ 0.8 leaves no closure); the threshold is now
+  chosen on the calibration rows in each run (issue 19, item 2: in the quick
+  windows σ = 0.6, chosen on rows 11,346:17,346, gives a mean error of 12.8 m on
+  rows 0:6,000 against 32.7 m with σ = 0 and 7.34 m without loops). Odometry
+  scale (Σ link lengths 223.7 m against 219.4 m of ground-truth path in the
+  quick window), time step (every 5th row of the 10 Hz log, dt = 0.5 s), the
+  relaxation (OpenRatSLAM's γ = 0.5, 20 sweeps) and the feeding of the proposals
+  (t1 now, t2 earlier; the GT of both ends agrees with the closures made) were
+  checked and are not the cause.
 
 Prints the verdict of the paper's claims (``verdict.py``) and writes
 ``results.json`` and PNG figures into the output folder (default
@@ -324,26 +340,46 @@ def nordland_baselines(rng) -> tuple[dict, dict]:
                   "valid_winter": ~ev.dark_frames(imgs_w)}
 
 
-def eval_nordland(out: Path, quick: bool, rng=None) -> dict:
+def nordland_traces(name: str, path: Path, frames, extra=(("camera", "frame"), ("camera", "pose"),
+                                                          ("camera", "gt_valid"), ("template", "out"))):
+    """One network on the summer then (state carried over) the winter frames A:B."""
+    nets, traces = {}, {}
+    for season in ("summer", "winter"):
+        net = build(load_spec(path, {"range": list(frames), "season": season}), seed=0)
+        if season == "winter":
+            carry_state(nets["summer"], net)
+        traces[season] = run_net(net, None, f"{name} {season}", extra=list(extra))
+        nets[season] = net
+    return nets, traces
+
+
+def calibrate_threshold(name: str, path: Path, cal, tol: int = 20) -> dict:
+    """σ_th of the highest F1 of the view-cell sweep on the calibration frames."""
+    nets, tr = nordland_traces(f"{name} calibration", path, cal, (("camera", "frame"), ("template", "out")))
+    vp = nets["summer"].groups["view"].p
+    params = {k: vp[k] for k in ("shift", "step", "panoramic", "mean_prefilter", "prefilter_epsilon")}
+    rows = sweep_view_cells({"summer": tr["summer"]["template.out"], "winter": tr["winter"]["template.out"]},
+                            {"summer": tr["summer"]["camera.frame"], "winter": tr["winter"]["camera.frame"]},
+                            params, SWEEP, tol)
+    best = max(rows, key=lambda r: r["f1"])          # the first of the highest F1 in SWEEP's order
+    return {"threshold": best["threshold"], "f1": best["f1"], "range": list(cal), "sweep": rows}
+
+
+def eval_nordland(out: Path, quick: bool, rng=None, cal=None) -> dict:
     if rng is None:
         rng = (0, min(O.nordland_count("summer"), O.nordland_count("winter")))
     rng = O.first(rng, 300 if quick else None)
     frames = list(rng)
-    results, sweeps = {}, {}
+    results, sweeps, calib = {}, {}, {}
     base, masks = nordland_baselines(rng)
     dark = base.pop("dark")
     table = dict(base)
     for name, path in NETWORKS.items():
-        over = {"range": frames}
-        nets, traces = {}, {}
-        for season in ("summer", "winter"):
-            net = build(load_spec(path, {**over, "season": season}), seed=0)
-            if season == "winter":
-                carry_state(nets["summer"], net)
-            traces[season] = run_net(net, None, f"{name} {season}",
-                                     extra=[("camera", "frame"), ("camera", "pose"), ("camera", "gt_valid"),
-                                            ("template", "out")])
-            nets[season] = net
+        if cal is not None:
+            calib[name] = calibrate_threshold(name, path, cal)
+            print(f"{name}: σ_th = {calib[name]['threshold']:g} chosen on frames {O.format_range(cal)} "
+                  f"(F1 {calib[name]['f1']:.3f} there)", file=sys.stderr, flush=True)
+        nets, traces = nordland_traces(name, path, frames)
         s, w = traces["summer"], traces["winter"]
         n_s = s["steps"]
         # template → (season, frame) of its creation
@@ -430,8 +466,22 @@ def eval_nordland(out: Path, quick: bool, rng=None) -> dict:
             "protocol": {"database": "summer", "queries": "winter", "tolerance_frames": 2,
                          "dark_mean_max": ev.DARK_MEAN, "dark_skipped": dark},
             "threshold_sweep": {"thresholds": list(SWEEP), "note": "view cells re-run on each network's recorded "
-                                "templates (summer then winter); the pose cells and map do not affect matches",
-                                "networks": sweeps, "pcnn_vs_plain": compare_sweeps(sweeps)}}
+                                "templates (summer then winter); the pose cells and map do not affect matches; "
+                                "best_f1_* of pcnn_vs_plain is the best on the test frames themselves (not a "
+                                "test: the claim uses the σ_th chosen on the calibration frames)",
+                                "networks": sweeps, "pcnn_vs_plain": compare_sweeps(sweeps),
+                                "calibrated": at_calibrated(sweeps, calib)}}
+
+
+def at_calibrated(sweeps: dict, calib: dict) -> dict:
+    """Per network: σ_th chosen on the calibration frames and the test row of the
+    sweep at it (TP, FP, FN, F1 on the test frames)."""
+    out = {}
+    for name, c in calib.items():
+        row = next(r for r in sweeps[name] if abs(r["threshold"] - c["threshold"]) < 1e-12)
+        out[name] = {"threshold": c["threshold"], "calibration_range": c["range"], "calibration_f1": c["f1"],
+                     "calibration_sweep": c["sweep"], "test": row}
+    return out
 
 
 # ------------------------------------------------------------- world-night
@@ -693,11 +743,41 @@ def tuc_explanation(res: dict) -> str:
     return text + "."
 
 
-def eval_tuc(out: Path, quick: bool, threshold: float = 0.0, environment: str = "Corridor", rng=None) -> dict:
+#: thresholds on the proposals' similarity tried on the calibration rows (σ ≥ 0.8 left no closure on rows
+#: 11,346: of the Corridor)
+PROPOSAL_THRESHOLDS = (0.0, 0.6, 0.7)
+
+
+def calibrate_proposals(out: Path, cal, environment: str, candidates) -> dict:
+    """The threshold on the proposals' similarity chosen on the calibration rows:
+    of the candidates that close at least one loop there, the one of the lowest
+    mean error of the map (the lowest candidate when none closes a loop)."""
+    rows = []
+    odo = _tuc_run(out, cal, 2.0, "calibration_no_loops", environment)["result"]
+    for thr in candidates:
+        r = _tuc_run(out, cal, float(thr), f"calibration_{int(round(thr * 100)):03d}", environment)["result"]
+        rows.append({"threshold": float(thr), "ate_mean_m": r["ate_m"]["mean"], "ate_rmse_m": r["ate_m"]["rmse"],
+                     "loop_closures": r["loop_closures"]})
+    closing = [r for r in rows if r["loop_closures"] > 0]
+    best = min(closing, key=lambda r: r["ate_mean_m"]) if closing else min(rows, key=lambda r: r["threshold"])
+    return {"threshold": best["threshold"], "range": list(cal), "runs": rows,
+            "without_loops_ate_mean_m": odo["ate_m"]["mean"], "without_loops_ate_rmse_m": odo["ate_m"]["rmse"]}
+
+
+def eval_tuc(out: Path, quick: bool, threshold: float = 0.0, environment: str = "Corridor", rng=None,
+             cal=None, candidates=PROPOSAL_THRESHOLDS) -> dict:
     O.tuc_files(environment)
     if rng is None:
         rng = (0, O.tuc_rows(environment))
     rng = O.first(rng, 6000 if quick else None)
+    calibration = None
+    if cal is not None and candidates:
+        calibration = calibrate_proposals(out, cal, environment, candidates)
+        threshold = calibration["threshold"]
+        print(f"proposal threshold σ = {threshold:g} chosen on rows {O.format_range(cal)} ("
+              + ", ".join(f"σ {r['threshold']:g}: mean {r['ate_mean_m']:.1f} m, {r['loop_closures']} closures"
+                          for r in calibration["runs"])
+              + f"; no loops {calibration['without_loops_ate_mean_m']:.1f} m)", file=sys.stderr, flush=True)
     results = {}
     runs = (("with_loops", threshold, None), ("without_loops", 2.0, None),
             ("true_loops_only", threshold, lambda k: k == 0))
@@ -717,40 +797,72 @@ def eval_tuc(out: Path, quick: bool, threshold: float = 0.0, environment: str = 
               f"{results[label]['final_map_ate_m']['rmse']:.2f} m); loop closures {results[label]['loop_closures']} "
               f"{results[label]['loop_closure_kinds']}", file=sys.stderr, flush=True)
     res = {"dataset": "tuc-corridor", "environment": environment, "range": list(rng), "every": 5,
-           "proposal_threshold": threshold, "radius_m": TUC_RADIUS, "proposals": proposals,
+           "proposal_threshold": threshold, "proposal_threshold_calibration": calibration,
+           "radius_m": TUC_RADIUS, "proposals": proposals,
            "same_direction_revisit_steps": revisits, "runs": results}
     res["explanation"] = tuc_explanation(res)
     print(res["explanation"], file=sys.stderr, flush=True)
     return res
 
 
+#: calibration and test ranges (issue 19, item 2): Nordland frames, the TUC log's odometry rows
+SPLIT_NORDLAND = O.Split(calibrate="100:400", test="400:", quick=300)
+
+
+def _tuc_second_half(n):
+    """the second half of the log's rows (11,346: of the Corridor, where the proposal threshold was first tried)"""
+    return f"{n // 2}:"
+
+
+def _tuc_first_half(n):
+    """the first half of the log's rows (:11,346 of the Corridor)"""
+    return f":{n // 2}"
+
+
+SPLIT_TUC = O.Split(calibrate=_tuc_second_half, test=_tuc_first_half, quick=6000, what="odometry rows")
+
+
 def main(argv=None):
     ap = O.Parser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--dataset", choices=("nordland", "world-night", "tuc-corridor"), default="nordland")
     ap.add_argument("--out", type=Path, default=None, help="output folder (default results/ratslam_eval/<dataset>)")
-    ap.add_argument("--quick", action="store_true", help="a short run (the first 300 Nordland frames of the "
-                                                          "range, coarse world, the first 6,000 TUC rows)")
-    O.add_range(ap, "Nordland frames of each season, or TUC odometry rows")
+    ap.add_argument("--quick", action="store_true", help="a short run (the first 300 Nordland frames of each "
+                                                          "range, coarse world, the first 6,000 TUC rows of each)")
+    O.add_split(ap, SPLIT_NORDLAND, "Nordland frames of each season, or TUC odometry rows",
+                "Nordland: σ_th of the sweep; TUC: the threshold on the proposals' similarity; Nordland default "
+                "100:400, TUC the second half of the log, test the first half")
+    ap.add_argument("--proposal-thresholds", type=float, nargs="+", default=list(PROPOSAL_THRESHOLDS), metavar="S",
+                    help="tuc-corridor: thresholds on the proposals' similarity tried on the calibration rows "
+                         f"(default {' '.join(f'{x:g}' for x in PROPOSAL_THRESHOLDS)})")
     O.add_environment(ap)
     O.add_data_root(ap)
     a = ap.parse_args(argv)
-    if a.dataset == "world-night" and a.range is not None:
-        raise O.UsageError("--range: the world-night run is synthetic (campus loop driven three times); "
-                           "--range applies to nordland and tuc-corridor")
+    if a.dataset == "world-night":
+        given = [o for o, v in (("--range", a.range), ("--test", a.test), ("--calibrate", a.calibrate)) if v]
+        if given:
+            raise O.UsageError(f"{given[0]}: the world-night run is synthetic (campus loop driven three times); "
+                               f"{given[0]} applies to nordland and tuc-corridor")
     if a.dataset != "world-night":
         O.use_data_root(a.data_root)
     out = a.out or ROOT / "results" / "ratslam_eval" / a.dataset
     t0 = time.perf_counter()
+    calib = test = None
     if a.dataset == "nordland":
         n = min(O.nordland_count("summer"), O.nordland_count("winter"))
-        rng = O.parse_range(a.range, n)
+        cal, rng = O.split_ranges(a, n, SPLIT_NORDLAND, a.quick)
         out.mkdir(parents=True, exist_ok=True)
-        res = eval_nordland(out, a.quick, rng)
+        res = eval_nordland(out, a.quick, rng, cal)
+        chosen = {f"σ_th {k}": v["threshold"] for k, v in res["threshold_sweep"]["calibrated"].items()}
+        calib, test = O.range_report(cal, rng, "Nordland frames", chosen,
+                                     note="the networks' own σ_th = 0.085 is OpenRatSLAM's St Lucia value, "
+                                          "not tuned on these frames")
     elif a.dataset == "tuc-corridor":
         O.tuc_files(a.environment)
-        rng = O.parse_range(a.range, O.tuc_rows(a.environment), "odometry rows")
+        cal, rng = O.split_ranges(a, O.tuc_rows(a.environment), SPLIT_TUC, a.quick)
         out.mkdir(parents=True, exist_ok=True)
-        res = eval_tuc(out, a.quick, environment=a.environment, rng=rng)
+        res = eval_tuc(out, a.quick, environment=a.environment, rng=rng, cal=cal, candidates=a.proposal_thresholds)
+        calib, test = O.range_report(cal, rng, f"TUC {a.environment} odometry rows",
+                                     {"proposal threshold σ": res["proposal_threshold"]})
     else:
         out.mkdir(parents=True, exist_ok=True)
         res = eval_world_night(out, a.quick)
@@ -764,7 +876,8 @@ def main(argv=None):
     else:
         data = {"dataset": "synthetic", "world": "campus", "laps": 3, "scored": "laps 2-3"}
     V.report(out, __file__, claims(res), res, a, data,
-             f"verdict of ratslam_eval.py --dataset {a.dataset}{' (quick)' if a.quick else ''}")
+             f"verdict of ratslam_eval.py --dataset {a.dataset}{' (quick)' if a.quick else ''}",
+             calibration=calib, test=test)
     return res
 
 
@@ -832,11 +945,14 @@ def claims(res: dict) -> list:
                            '"the accuracy of the experience map is improved by utilizing PCNN"', paper,
                            "Figs. 6–9 (qualitative)"))
         return out
-    cmp = res["threshold_sweep"]["pcnn_vs_plain"]
-    if cmp:
-        out.append(V.Claim("best F1 over the σ_th sweep, PCNN–RatSLAM vs RatSLAM", cmp["best_f1_pcnn"], "",
-                           V.HIGHER, _f1_gain(cmp["best_f1_plain"], "RatSLAM's best"),
-                           "the F1 gain, free of the one threshold σ_th", paper, where))
+    cal = res["threshold_sweep"].get("calibrated") or {}
+    if "ratslam" in cal and "pcnn_ratslam" in cal:
+        ca, cb = cal["ratslam"], cal["pcnn_ratslam"]
+        r = ca["calibration_range"]
+        out.append(V.Claim(f"F1 at the σ_th chosen on frames {r[0]}:{r[1]} (RatSLAM {ca['threshold']:g}, PCNN "
+                           f"{cb['threshold']:g}), PCNN–RatSLAM vs RatSLAM", cb["test"]["f1"], "", V.HIGHER,
+                           _f1_gain(ca["test"]["f1"], "RatSLAM's F1 at its σ_th"),
+                           "the F1 gain, with each network's σ_th chosen on the calibration frames", paper, where))
     sad = res["baselines"]["SAD"]["recall_at_1"]
     for name, label in (("ratslam", "RatSLAM"), ("pcnn_ratslam", "PCNN–RatSLAM")):
         out.append(V.Claim(f"recall@1, {label} templates vs SAD",

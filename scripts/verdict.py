@@ -8,8 +8,11 @@ claim about is a ``Claim`` without a test (status "no claim").
 ``format_block`` is the compact text the script prints (a few aligned lines per
 claim); ``write_results`` writes ``results.json`` into the script's output
 folder: everything measured (at the top level, as the scripts wrote it before),
-the claims with their status, the command-line options and the data range;
-``report`` does both and prints the path. Not an experiment itself.
+the claims with their status, the command-line options and the data range —
+and, for a script on recorded data (issue 19), the ``calibration`` range its
+tuned values were chosen on and the disjoint ``test`` range its figures are
+reported on; ``report`` does both, prints the two ranges (when given) above the
+block, and the path. Not an experiment itself.
 """
 from __future__ import annotations
 
@@ -41,7 +44,7 @@ NOT_MEASURED = "not measured"
 STATUSES = (HELD, NOT_HELD, NOT_MEASURED, NO_CLAIM)
 
 #: keys results.json reserves for the verdict; a script's measured dict may not use them
-RESERVED = ("script", "verdict", "claims", "options", "data_range")
+RESERVED = ("script", "verdict", "claims", "options", "data_range", "calibration", "test")
 
 _OPS = (">", ">=", "<", "<=", "within")
 
@@ -280,34 +283,55 @@ def options_of(args) -> dict:
     return _jsonable(d)
 
 
-def results(script: str, claims, measured: dict, options, data_range) -> dict:
+def results(script: str, claims, measured: dict, options, data_range, calibration=None, test=None) -> dict:
     """The content of results.json: the script, the tally and the claims, the
-    options, the data range, then every measured key as the script made it."""
+    options, the data range, the calibration and test ranges (None for a script
+    on synthetic data alone), then every measured key as the script made it."""
     clash = sorted(set(measured) & set(RESERVED))
     if clash:
         raise ValueError(f"measured results use the reserved key(s) {clash} of results.json")
     claims = list(claims)
     return {"script": script, "verdict": counts(claims), "claims": [c.to_dict() for c in claims],
-            "options": options_of(options), "data_range": _jsonable(data_range), **_jsonable(measured)}
+            "options": options_of(options), "data_range": _jsonable(data_range),
+            "calibration": _jsonable(calibration), "test": _jsonable(test), **_jsonable(measured)}
 
 
-def write_results(folder, script: str, claims, measured: dict, options, data_range) -> Path:
+def write_results(folder, script: str, claims, measured: dict, options, data_range, calibration=None,
+                  test=None) -> Path:
     """Write :func:`results` to ``folder/results.json`` and return its path."""
     path = Path(folder) / "results.json"
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(results(script, claims, measured, options, data_range), indent=1,
+    path.write_text(json.dumps(results(script, claims, measured, options, data_range, calibration, test), indent=1,
                                ensure_ascii=False, allow_nan=False))
     return path
 
 
+def format_ranges(calibration: dict, test: dict) -> str:
+    """Two lines naming the calibration and the test range (``data``, ``range``,
+    and what was chosen or tuned before on the calibration side)."""
+    def rng(d):
+        r = d.get("range")
+        return f"{d.get('data', '')} {r[0]}:{r[1]}".strip() if r else str(d.get("data", "n/a"))
+    chosen = ", ".join(f"{k} = {format_value(v)}" for k, v in (calibration.get("chosen") or {}).items())
+    before = "; ".join(f"{t['what']} tuned before on {t['data']} {t['range'][0]}:{t['range'][1]}"
+                       for t in calibration.get("tuned_before") or ())
+    what = "; ".join(x for x in (f"chosen here: {chosen}" if chosen else "nothing chosen in this run", before,
+                                 calibration.get("note", "")) if x)
+    return (f"calibration: {rng(calibration)} ({what})\n"
+            f"test:        {rng(test)} (every figure below; disjoint from the calibration range)")
+
+
 def report(folder, script: str, claims, measured: dict, options, data_range, title: str | None = None,
-           stream=None) -> Path:
-    """Write results.json into ``folder``, then print the verdict block and the
-    path of results.json (on stdout unless ``stream``)."""
+           stream=None, calibration: dict | None = None, test: dict | None = None) -> Path:
+    """Write results.json into ``folder``, then print the calibration and test
+    ranges (when given: :func:`format_ranges`), the verdict block and the path
+    of results.json (on stdout unless ``stream``)."""
     claims = list(claims)
     script = Path(script).name
-    path = write_results(folder, script, claims, measured, options, data_range)
+    path = write_results(folder, script, claims, measured, options, data_range, calibration, test)
     out = sys.stdout if stream is None else stream
+    if calibration is not None and test is not None:
+        print(format_ranges(calibration, test), file=out)
     print(format_block(claims, title or f"verdict of {script}"), file=out)
     print(f"results: {path}", file=out, flush=True)
     return path
