@@ -6,8 +6,10 @@
   the limit.
 - ``view_slowdown``: the LPMP network (``networks/lpmp.yaml``) without the view
   and with the page open on its camera, in this one process (steady steps/s,
-  the first steps — compilation — left out), alternated to share the machine's
-  noise; ``view_lpmp_updates_per_s`` and ``view_lpmp_latency_ms`` beside it.
+  the first steps — compilation — left out), alternated three times to share the
+  machine's noise (medians; each run's figure is listed too);
+  ``view_lpmp_updates_per_s``, ``view_lpmp_latency_ms`` and the cores Chromium
+  used meanwhile beside it.
 """
 from __future__ import annotations
 
@@ -95,6 +97,25 @@ def _fast(b, quick: bool) -> dict:
         th.join(30)
 
 
+def _chromium_cpu_s() -> float:
+    """CPU seconds used so far by this machine's chromium processes (Linux /proc)."""
+    import os
+    total = 0
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                if b"chrom" not in f.read().split(b"\0")[0]:
+                    continue
+            with open(f"/proc/{pid}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+            total += int(fields[11]) + int(fields[12])
+        except OSError:
+            continue
+    return total / os.sysconf("SC_CLK_TCK")
+
+
 def _lpmp(b, quick: bool) -> dict:
     """Steady steps/s of LPMP without, then with the page, alternated."""
     from neurosim import session
@@ -109,8 +130,8 @@ def _lpmp(b, quick: bool) -> dict:
         def end(self, loop, outcome):
             self.rate = outcome.steady_steps_per_s
 
-    plain, viewed, ups, lats = [], [], [], []
-    for _ in range(1 if quick else 2):
+    plain, viewed, ups, lats, cpu = [], [], [], [], []
+    for _ in range(1 if quick else 3):
         r = Rate()
         session.run(spec, steps=steps, observers=[r])
         plain.append(r.rate)
@@ -128,19 +149,25 @@ def _lpmp(b, quick: bool) -> dict:
         page.wait_for_function("window.neurosimView && window.neurosimView.drawn > 0", timeout=60_000)
         page.click("#graph g.node[data-group=camera]")
         page.wait_for_selector("#output-camera\\.image")
+        c0, t0 = _chromium_cpu_s(), time.perf_counter()
         view.command({"op": "run"})      # the page is open: now the run goes
         u, lat = _page_figures(page, min(3.0, steps / 60))
         ups.append(u)
         if lat is not None:
             lats.append(lat)
         th.join(120)
+        cpu.append((_chromium_cpu_s() - c0) / (time.perf_counter() - t0))
         page.context.close()
         viewed.append(r.rate)
     base, with_view = statistics.median(plain), statistics.median(viewed)
     return {"view_lpmp_steps_per_s": base, "view_lpmp_steps_per_s_viewed": with_view,
             "view_slowdown": round(base / with_view, 3) if with_view else None,
             "view_lpmp_updates_per_s": round(statistics.median(ups), 1),
-            "view_lpmp_latency_ms": statistics.median(lats) if lats else None}
+            "view_lpmp_latency_ms": statistics.median(lats) if lats else None,
+            # the cores Chromium used meanwhile (of this machine's os.cpu_count()): what
+            # the page costs a run that has the other core to itself
+            "view_chromium_cores": round(statistics.median(cpu), 2), "cpu_count": __import__("os").cpu_count(),
+            "view_lpmp_plain_runs": plain, "view_lpmp_viewed_runs": viewed}
 
 
 def run(quick: bool = False) -> dict:
