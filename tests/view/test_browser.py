@@ -15,25 +15,16 @@ import pytest
 from neurosim import checkpoint, session
 from neurosim.network import build
 from neurosim.spec import load_spec
-from neurosim.view import browser as chromium
 from neurosim.view.model import Replay
 from neurosim.view.serve import ServedView
 from neurosim.view.server import ViewServer
+
+from .conftest import WAIT_MS
 
 pytestmark = pytest.mark.slow   # a browser and a network per test
 ROOT = Path(__file__).resolve().parents[2]
 WORLD = ROOT / "networks" / "world_views.yaml"
 DEMO = ROOT / "networks" / "demo.yaml"
-WAIT_MS = 30_000
-
-
-@pytest.fixture(scope="module")
-def browser():
-    why = chromium.missing()
-    if why:
-        pytest.skip(f"the browser tests need a headless Chromium: {why}")
-    with chromium.Browser() as b:
-        yield b
 
 
 @contextmanager

@@ -1,6 +1,5 @@
 """The live view's frames and server, without a browser: what the page is
 sent (downsampled, binary) and who may ask for it (the token)."""
-import json
 import socket
 import time
 import urllib.error

@@ -15,23 +15,14 @@ from neurosim.auth import read_auth
 from neurosim.control import request
 from neurosim.errors import TransportError
 from neurosim.spec import load_spec
-from neurosim.view import browser as chromium
 from neurosim.view.remote import RemoteView
 from neurosim.view.server import ViewServer
+
+from .conftest import WAIT_MS
 
 pytestmark = pytest.mark.slow   # two node processes and a browser
 ROOT = Path(__file__).resolve().parents[2]
 SPLIT = ROOT / "networks" / "demo_split.yaml"
-WAIT_MS = 30_000
-
-
-@pytest.fixture(scope="module")
-def browser():
-    why = chromium.missing()
-    if why:
-        pytest.skip(f"the browser tests need a headless Chromium: {why}")
-    with chromium.Browser() as b:
-        yield b
 
 
 @pytest.fixture
