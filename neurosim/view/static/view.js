@@ -70,9 +70,10 @@ function drawBars(canvas, f) {
   const ctx = canvas.getContext("2d"), w = canvas.width, h = canvas.height, n = f.cols;
   ctx.fillStyle = "#fff"; ctx.fillRect(0, 0, w, h);
   const zero = f.hi > f.lo && f.lo < 0 && f.hi > 0 ? h * (f.hi / (f.hi - f.lo)) : h;   // the baseline at 0
-  ctx.fillStyle = "#3b528b";
+  const flat = !(f.hi > f.lo) && f.hi !== 0;      // every value the same, not 0: full bars, lighter
+  ctx.fillStyle = flat ? "#9aa9cf" : "#3b528b";
   for (let i = 0; i < n; i++) {
-    const y = h - (f.data[i] / 255) * h;
+    const y = flat ? 0 : h - (f.data[i] / 255) * h;
     ctx.fillRect(i * w / n, Math.min(y, zero), Math.max(1, w / n - (n < w / 2 ? 1 : 0)), Math.abs(zero - y));
   }
 }
