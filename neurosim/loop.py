@@ -16,9 +16,9 @@ import sys
 import time
 from dataclasses import dataclass, field
 
+from .compiles import CompileWatch, compiling_task
 from .errors import BuildError, NeurosimError
 from .group import EndOfData
-from .compiles import CompileWatch, compiling_task
 from .plan import with_threads
 
 
@@ -278,7 +278,6 @@ class RunLoop:
             outcome.error, outcome.stopped = end_error, "error"
         return outcome
 
-
     def _compiles(self) -> None:
         # (on the compiling thread) a compilation starts: if it is in a group's step
         # after the network's first step (which is set apart whole), that call
@@ -323,6 +322,3 @@ def _hooked(observers, name: str) -> list:
     """The observers whose hook ``name`` is their own (not :class:`Observer`'s no-op)."""
     base = getattr(Observer, name)
     return [ob for ob in observers if getattr(type(ob), name, base) is not base]
-
-
-# ------------------------------------------------------------- compilation

@@ -48,10 +48,11 @@ links:
 """
 
 
-def _served_run(spec, steps, view):
+def _served_run(spec, steps, view, *more):
+    """``spec`` run in a thread with ``view`` (and ``more`` observers), once its page is served."""
     from neurosim import session
     out = {}
-    th = threading.Thread(target=lambda: out.update(r=session.run(spec, steps=steps, observers=[view])),
+    th = threading.Thread(target=lambda: out.update(r=session.run(spec, steps=steps, observers=[view, *more])),
                           daemon=True)
     th.start()
     while view.server is None and th.is_alive():
@@ -136,15 +137,7 @@ def _lpmp(b, quick: bool) -> dict:
         session.run(spec, steps=steps, observers=[r])
         plain.append(r.rate)
         view, r = ServedView(open_browser=False, paused=True), Rate()
-        done = {}
-
-        def target():
-            done["r"] = session.run(spec, steps=steps, observers=[view, r])
-
-        th = threading.Thread(target=target, daemon=True)
-        th.start()
-        while view.server is None and th.is_alive():
-            time.sleep(0.01)
+        th, _ = _served_run(spec, steps, view, r)
         page = b.page(view.server.url)
         page.wait_for_function("window.neurosimView && window.neurosimView.drawn > 0", timeout=60_000)
         page.click("#graph g.node[data-group=camera]")
